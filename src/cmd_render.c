@@ -32,6 +32,8 @@ static const char usage[] =
     "  --disk-warp W         polar | concentric | rejection | naive (naive is WRONG: planted bias)\n"
     "  --triangle-warp W     conditional | heitz | naive (naive is WRONG: planted bias)\n"
     "  --threads T           worker threads (default: all CPUs); output does not depend on T\n"
+    "  --visibility V        shadow-ray back-end: auto | brute-force | bvh | embree (default auto:\n"
+    "                        chosen per scene); the image does not depend on it statistically\n"
     "  --png OUT.png         also write an sRGB preview\n"
     "  --exposure STOPS      preview exposure (default 0)\n"
     "  --json OUT.json       metadata path (default: OUT with extension .json)\n"
@@ -39,7 +41,7 @@ static const char usage[] =
 
 enum {
     OPT_SPP = 256, OPT_SHADOW, OPT_LS, OPT_PATTERN, OPT_FIXED, OPT_RANDOM, OPT_PIXEL, OPT_SEL, OPT_MIS,
-    OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES
+    OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES, OPT_VIS
 };
 
 static const struct option long_opts[] = {
@@ -53,7 +55,7 @@ static const struct option long_opts[] = {
     {"threads", required_argument, 0, OPT_THREADS}, {"png", required_argument, 0, OPT_PNG},
     {"exposure", required_argument, 0, OPT_EXPOSURE}, {"json", required_argument, 0, OPT_JSON},
     {"quiet", no_argument, 0, OPT_QUIET},         {"probes", required_argument, 0, OPT_PROBES},
-    {"help", no_argument, 0, 'h'},                {0, 0, 0, 0}};
+    {"visibility", required_argument, 0, OPT_VIS}, {"help", no_argument, 0, 'h'},                {0, 0, 0, 0}};
 
 /* What the user asked for on the command line; -1 / NULL = not given (scene default). */
 typedef struct render_args {
@@ -65,6 +67,7 @@ typedef struct render_args {
     double exposure;
     pn_disk_warp disk_warp;
     pn_triangle_warp tri_warp;
+    pn_visibility visibility;
 } render_args;
 
 static int bad_choice(pn_error *err, const char *opt, const char *v, const char *choices) {
@@ -138,6 +141,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_JSON: a->json = v; break;
         case OPT_QUIET: a->quiet = true; break;
         case OPT_PROBES: a->probes = v; break;
+        case OPT_VIS: rc = pn_visibility_parse(v, &a->visibility) ? bad_choice(err, "--visibility", v, "auto|brute-force|bvh|embree") : 0; break;
         case 'h': fputs(usage, stdout); exit(0);
         case ':': return pn_error_set(err, PN_EXIT_BAD_INPUT, "option %s needs a value", argv[optind - 1]);
         default: return pn_error_set(err, PN_EXIT_BAD_INPUT, "unknown option '%s' (see penumbra render --help)", argv[optind - 1]);
@@ -295,7 +299,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         goto done;
     }
     if (a.probes && pn_probes_load(a.probes, &probes, &nprobes, err)) goto done;
-    if (pn_world_build(&sc, &world, err)) goto done;
+    if (pn_world_build_ex(&sc, a.visibility, &world, err)) goto done;
     if (pn_integrator_init(&it, &sc, world, &sc.render, a.disk_warp, a.tri_warp, err)) goto done;
     it_ok = true;
     pn_atomic_install_signal_cleanup();
@@ -306,6 +310,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     meta = json_pack("{s:s, s:s, s:s, s:s, s:o}", "format", "penumbra-render/1", "command", cmd, "scene", a.scene,
                      "scene_hash", sc.hash, "options", options_json(&sc, &a));
     if (it.bias.text) json_object_set_new(meta, "planted_bias", json_string(it.bias.text));
+    json_object_set_new(meta, "visibility", json_string(pn_visibility_name(pn_world_visibility(world))));
     if (a.probes) {
         E = calloc(nprobes ? nprobes : 1, sizeof *E);
         se = calloc(nprobes ? nprobes : 1, sizeof *se);

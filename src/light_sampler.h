@@ -52,6 +52,14 @@ typedef struct pn_light_point {
 } pn_light_point;
 
 
+/* The light of one sample when no pass fixes it (selection power or uniform), drawn from the
+ * sample's stream of extra uniforms; *pick = its probability. May remap the pattern point *u so
+ * that the light's own sampling stays stratified (issue 3). */
+static inline const pn_light_info *pn_lights_pick(const pn_lights *ls, pn_vec2 *u, pn_rng *extra, double *pick) {
+    (void)u;
+    return &ls->info[pn_alias_sample(&ls->choose, pn_rng_next(extra), pick, NULL)];
+}
+
 /* Radiance arriving at x from point y (normal ny, primitive type) of light l, as the factor that
  * multiplies the light's RGB radiance: lambertian 1, isotropic 1/|cos_y|; 0 from behind a
  * one-sided light (and for a sphere: from the far side, which the sphere itself hides).

@@ -42,13 +42,11 @@ static inline __attribute__((always_inline)) void planar_block(const pn_prim *p,
 
 PN_VECTOR_CLONES void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t self, const pn_segment_block *b,
                                         unsigned char *blocked) {
-    for (int j = 0; j < b->n; ++j) blocked[j] = 0;
-    if (pn_world_uses_bvh(w)) {
-        for (int j = 0; j < b->n; ++j)
-            if (b->g[j] != 0.0)
-                blocked[j] = pn_world_occluded(w, x, pn_v3(b->yx[j], b->yy[j], b->yz[j]), self, b->target[j]);
+    if (pn_world_visibility(w) != PN_VIS_BRUTE_FORCE) {
+        pn_world_occluded_segments(w, x, self, b->n, b->yx, b->yy, b->yz, b->target, b->g, blocked);
         return;
     }
+    for (int j = 0; j < b->n; ++j) blocked[j] = 0;
     const pn_prim *prims = pn_world_prims(w);
     size_t np = pn_world_prim_count(w);
     for (size_t i = 0; i < np; ++i) {

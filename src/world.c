@@ -16,8 +16,25 @@ struct pn_world {
     pn_bvh bvh;
     pn_prim *leaf_prims; /* copies of prims in BVH leaf order: each leaf reads contiguous memory */
     bool use_bvh;
+    pn_visibility vis;
     double scale;
 };
+
+int pn_visibility_parse(const char *s, pn_visibility *out) {
+    static const char *names[] = {"auto", "brute-force", "bvh", "embree"};
+    for (int i = 0; i < 4; ++i)
+        if (strcmp(s, names[i]) == 0) return *out = (pn_visibility)i, 0;
+    return -1;
+}
+
+const char *pn_visibility_name(pn_visibility v) {
+    switch (v) {
+    case PN_VIS_BRUTE_FORCE: return "brute-force";
+    case PN_VIS_BVH: return "bvh";
+    case PN_VIS_EMBREE: return "embree";
+    default: return "auto";
+    }
+}
 
 static void prim_from_geometry(pn_prim *out, const pn_geometry *g, size_t tri) {
     switch (g->type) {
@@ -84,7 +101,13 @@ static void add_geometry(pn_world *w, const pn_geometry *g, int32_t shape, int32
 }
 
 int pn_world_build(const pn_scene *scene, pn_world **out, pn_error *err) {
+    return pn_world_build_ex(scene, PN_VIS_AUTO, out, err);
+}
+
+int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, pn_error *err) {
     *out = NULL;
+    if (vis == PN_VIS_EMBREE)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "--visibility embree: this build has no Embree back-end");
     size_t total = 0;
     for (size_t i = 0; i < scene->nshapes; ++i) total += geometry_prim_count(&scene->shapes[i].geom);
     for (size_t i = 0; i < scene->nlights; ++i) total += geometry_prim_count(&scene->lights[i].geom);
@@ -118,7 +141,8 @@ int pn_world_build(const pn_scene *scene, pn_world **out, pn_error *err) {
      * meaningful gap. */
     double far = fmax(pn_length(slo), pn_length(shi));
     for (size_t i = 0; i < total; ++i) w->prims[i].eps = 1e-12 * (w->scale + (isfinite(far) ? far : 0.0));
-    w->use_bvh = total > PN_BRUTE_FORCE_MAX;
+    w->use_bvh = vis == PN_VIS_AUTO ? total > PN_BRUTE_FORCE_MAX : vis == PN_VIS_BVH;
+    w->vis = w->use_bvh ? PN_VIS_BVH : PN_VIS_BRUTE_FORCE;
     int rc = 0;
     if (w->use_bvh) rc = pn_bvh_build(&w->bvh, lo, hi, total, 2, err);
     free(lo);
@@ -146,6 +170,7 @@ size_t pn_world_prim_count(const pn_world *w) { return w->nprims; }
 const pn_prim *pn_world_prims(const pn_world *w) { return w->prims; }
 double pn_world_scale(const pn_world *w) { return w->scale; }
 bool pn_world_uses_bvh(const pn_world *w) { return w->use_bvh; }
+pn_visibility pn_world_visibility(const pn_world *w) { return w->vis; }
 
 static inline pn_vec3 safe_inverse(pn_vec3 d) {
     /* 1/0 = inf is what the slab test wants; -0 gives -inf, also right. */
@@ -221,4 +246,11 @@ bool pn_world_occluded(const pn_world *w, pn_vec3 org, pn_vec3 to, int32_t skip0
         }
     }
     return false;
+}
+
+void pn_world_occluded_segments(const pn_world *w, pn_vec3 org, int32_t self, int n, const double *yx,
+                                const double *yy, const double *yz, const int32_t *target, const double *g,
+                                unsigned char *blocked) {
+    for (int j = 0; j < n; ++j)
+        blocked[j] = g[j] != 0.0 && pn_world_occluded(w, org, pn_v3(yx[j], yy[j], yz[j]), self, target[j]);
 }

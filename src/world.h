@@ -48,7 +48,17 @@ typedef struct pn_hit {
 
 typedef struct pn_world pn_world;
 
-int pn_world_build(const pn_scene *scene, pn_world **out, pn_error *err);
+/* Visibility back-end for shadow-segment queries (issue 9). AUTO chooses per scene: brute force
+ * for few primitives, the BVH (or Embree, where built with it and faster) for many. */
+typedef enum pn_visibility { PN_VIS_AUTO, PN_VIS_BRUTE_FORCE, PN_VIS_BVH, PN_VIS_EMBREE } pn_visibility;
+/* Parses "auto", "brute-force", "bvh", "embree"; returns -1 for anything else. */
+int pn_visibility_parse(const char *s, pn_visibility *out);
+const char *pn_visibility_name(pn_visibility v);
+
+int pn_world_build(const pn_scene *scene, pn_world **out, pn_error *err); /* PN_VIS_AUTO */
+int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, pn_error *err);
+/* The back-end in use (never PN_VIS_AUTO). */
+pn_visibility pn_world_visibility(const pn_world *w);
 void pn_world_free(pn_world *w);
 
 size_t pn_world_prim_count(const pn_world *w);
@@ -66,5 +76,13 @@ bool pn_world_intersect(const pn_world *w, pn_vec3 org, pn_vec3 dir, double tmin
 /* True when the open segment org + t*(to-org), t in (0, 1), is blocked by a primitive other
  * than skip0 and skip1 (-1: none). */
 bool pn_world_occluded(const pn_world *w, pn_vec3 org, pn_vec3 to, int32_t skip0, int32_t skip1);
+
+/* Many segments from one origin (a block of shadow rays of one shading point, structure of
+ * arrays): blocked[j] = 1 when segment org -> y[j] is blocked by a primitive other than self and
+ * target[j]; segments with g[j] == 0 are not tested (blocked[j] = 0). Back-end queries (BVH,
+ * Embree packets); shadow_block.h handles brute-force scenes itself. */
+void pn_world_occluded_segments(const pn_world *w, pn_vec3 org, int32_t self, int n, const double *yx,
+                                const double *yy, const double *yz, const int32_t *target, const double *g,
+                                unsigned char *blocked);
 
 #endif

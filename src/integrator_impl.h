@@ -1,0 +1,18 @@
+/* integrator_impl.h - the estimators' loops, one file per strategy family (internal to the
+ * integrator: integrator.c dispatches, integrator_area.c samples by area, integrator_sa.c by
+ * solid angle and MIS). Same contract as pn_integrator_sample (integrator.h). */
+#ifndef PN_INTEGRATOR_IMPL_H
+#define PN_INTEGRATOR_IMPL_H
+
+#include "integrator.h"
+
+/* Returns the shadow rays cast. */
+uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
+                                   const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
+                                   pn_accum3 *acc);
+/* Adds its rays and fallbacks to *cnt. */
+void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
+                                 const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
+                                 pn_accum3 *acc, pn_sample_counts *cnt);
+
+#endif

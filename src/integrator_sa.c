@@ -1,0 +1,171 @@
+/* integrator_sa.c - solid-angle light sampling and its MIS with cosine sampling (issue 3). */
+#include "integrator_impl.h"
+
+#include <string.h>
+
+#include "intersect.h"
+#include "shadow_block.h"
+#include "solid_angle.h"
+
+/* The solid-angle sampler of one primitive as seen from x (solid_angle.h): prepared once per
+ * shading point and light, then sampled and evaluated many times. */
+static inline void sa_prepare_prim(pn_sa_light *L, const pn_prim *p, pn_vec3 x) {
+    switch (p->type) {
+    case PN_PRIM_PARALLELOGRAM: pn_sa_prepare_parallelogram(L, x, p->p, p->a, p->b); break;
+    case PN_PRIM_TRIANGLE: pn_sa_prepare_triangle(L, x, p->p, pn_add(p->p, p->a), pn_add(p->p, p->b)); break;
+    case PN_PRIM_DISK: pn_sa_prepare_disk(L, x, p->p, p->n, p->r); break;
+    case PN_PRIM_SPHERE: pn_sa_prepare_sphere(L, x, p->p, p->r); break;
+    }
+}
+
+/* Prepared samplers of the single-primitive lights at one shading point, made on first use;
+ * mesh lights (a triangle per sample) are prepared per sample instead. */
+#define SA_CACHE 8
+typedef struct sa_cache {
+    pn_sa_light light[SA_CACHE];
+    bool ready[SA_CACHE];
+} sa_cache;
+
+static inline const pn_sa_light *sa_for(sa_cache *c, const pn_integrator *it, const pn_light_info *li, int32_t prim,
+                                        pn_vec3 x, pn_sa_light *scratch) {
+    int l = (int)(li - it->lights.info);
+    const pn_prim *p = &pn_world_prims(it->world)[prim];
+    if (li->nprims == 1 && l < SA_CACHE) {
+        if (!c->ready[l]) sa_prepare_prim(&c->light[l], p, x), c->ready[l] = true;
+        return &c->light[l];
+    }
+    sa_prepare_prim(scratch, p, x);
+    return scratch;
+}
+
+/* Probability of choosing light l and, for a mesh, its triangle `prim`. */
+static inline double light_pick_prob(const pn_lights *ls, const pn_light_info *li, int32_t prim) {
+    double p = (ls->selection == PN_SELECT_ALL || ls->n == 1) ? 1.0 : pn_alias_pmf(&ls->choose, (int)(li - ls->info));
+    if (li->triangles.n > 1) p *= pn_alias_pmf(&li->triangles, prim - li->first_prim);
+    return p;
+}
+
+/* A light sample by solid angle: the sample's unoccluded value per unit radiance (g), its full
+ * solid-angle pdf including the choice of light and triangle (pdf_w, 0 if none), the direction,
+ * the point and its primitive. The caller tests visibility (a block at a time). */
+typedef struct sa_light_sample {
+    pn_vec3 w, y;  /* direction and the point on the light */
+    int32_t prim;  /* the primitive y lies on */
+    double g;      /* L-independent factor, unoccluded: emission factor * cos_x (0: no light) */
+    double pdf_w;  /* pick * p_tri * pdf of w */
+    bool fallback;
+} sa_light_sample;
+
+static inline void sample_light_solid_angle(const pn_integrator *it, sa_cache *cache, const pn_light_info *li,
+                                            double pick, pn_vec3 x, pn_vec3 n, pn_vec2 u, pn_rng *extra,
+                                            sa_light_sample *out) {
+    out->g = 0.0;
+    out->pdf_w = 0.0;
+    out->fallback = false;
+    out->y = x;
+    out->prim = -1;
+    int32_t idx = li->first_prim;
+    double p_tri = 1.0;
+    if (li->triangles.n > 1) idx += pn_alias_sample(&li->triangles, pn_rng_next(extra), &p_tri, NULL);
+    const pn_prim *p = &pn_world_prims(it->world)[idx];
+    pn_sa_light scratch;
+    const pn_sa_light *L = sa_for(cache, it, li, idx, x, &scratch);
+    pn_sa_sample res;
+    if (!pn_sa_light_sample(L, u, extra, &res) || !(res.pdf > 0.0)) return;
+    out->w = res.w;
+    out->y = res.y;
+    out->prim = idx;
+    out->fallback = res.used_fallback;
+    out->pdf_w = pick * p_tri * res.pdf;
+    double cos_x = pn_dot(n, res.w);
+    if (!(cos_x > 0.0)) return;
+    double cos_y = -pn_dot(pn_prim_normal(p, res.y), res.w);
+    double e = pn_light_emission_factor(li->light, li->is_sphere, cos_y);
+    if (e == 0.0) return;
+    out->g = e * cos_x;
+}
+
+static inline double mis_weight(pn_mis_heuristic h, double pa, double pb) {
+    if (h == PN_MIS_BALANCE) return pa / (pa + pb);
+    return pa * pa / (pa * pa + pb * pb);
+}
+
+/* Solid-angle sampling (alone) or MIS of solid-angle light sampling with cosine sampling: each
+ * sample is one light sample per light choice (all lights with selection "all"), plus for MIS one
+ * cosine-distributed direction, each weighted by the heuristic against the other's density. */
+void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self, const pn_pattern_gen *pattern,
+                          uint64_t select_key, const double scale[3], pn_accum3 *acc, pn_sample_counts *cnt) {
+    const pn_lights *ls = &it->lights;
+    const pn_prim *prims = pn_world_prims(it->world);
+    bool mis = it->s.light_sampling == PN_LS_MIS;
+    bool per_light = ls->selection == PN_SELECT_ALL || ls->n == 1;
+    int npass = per_light ? ls->n : 1;
+    pn_vec3 t, b;
+    pn_basis(n, &t, &b);
+    sa_cache cache;
+    memset(cache.ready, 0, sizeof cache.ready);
+    double ux[PN_BLOCK], uy[PN_BLOCK], f[3][PN_BLOCK];
+    int light_of[PN_BLOCK];
+    unsigned char blocked[PN_BLOCK];
+    pn_segment_block blk;
+    for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
+        blk.n = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
+        blk.common_target = -1;
+        pn_pattern_fill(pattern, k0, blk.n, ux, uy);
+        for (int j = 0; j < blk.n; ++j) f[0][j] = f[1][j] = f[2][j] = 0.0;
+        /* Light samples: directions and unoccluded weights per sample, then the block's
+         * visibility (shadow_block.h), then the radiance of the unblocked ones. */
+        for (int ps = 0; ps < npass; ++ps) {
+            for (int j = 0; j < blk.n; ++j) {
+                pn_rng extra = {select_key, (uint64_t)(k0 + j) << 24};
+                double pick = 1.0;
+                pn_vec2 u = pn_v2(ux[j], uy[j]);
+                const pn_light_info *li = per_light ? &ls->info[ps] : pn_lights_pick(ls, &u, &extra, &pick);
+                int l = (int)(li - ls->info);
+                sa_light_sample ss;
+                sample_light_solid_angle(it, &cache, li, pick, x, n, u, &extra, &ss);
+                cnt->fallbacks += ss.fallback;
+                double wgt = mis && ss.g > 0.0 ? mis_weight(it->s.mis_heuristic, ss.pdf_w, pn_dot(n, ss.w) * PN_INV_PI) : 1.0;
+                blk.g[j] = ss.g > 0.0 ? ss.g * wgt / ss.pdf_w : 0.0;
+                blk.yx[j] = ss.y.x, blk.yy[j] = ss.y.y, blk.yz[j] = ss.y.z;
+                blk.target[j] = ss.prim;
+                light_of[j] = l;
+            }
+            cnt->rays += (uint64_t)blk.n;
+            pn_occluded_block(it->world, x, self, &blk, blocked);
+            for (int j = 0; j < blk.n; ++j) {
+                if (blocked[j] || blk.g[j] == 0.0) continue;
+                const double *L = ls->info[light_of[j]].light->radiance;
+                for (int c = 0; c < 3; ++c) f[c][j] += L[c] * blk.g[j];
+            }
+        }
+        if (mis) {
+            /* The cosine sample of sample k: two uniforms from the upper half of the sample's
+             * block of extra counters (the light sample draws far fewer than 2^23). */
+            for (int j = 0; j < blk.n; ++j) {
+                pn_rng cr = {select_key, ((uint64_t)(k0 + j) << 24) | (1u << 23)};
+                pn_vec2 uc = pn_v2(pn_rng_next(&cr), pn_rng_next(&cr));
+                pn_vec3 wl = pn_sample_cosine_hemisphere(uc);
+                pn_hit h;
+                if (!(wl.z > 0.0)) continue;
+                pn_vec3 w = pn_add(pn_add(pn_scale(t, wl.x), pn_scale(b, wl.y)), pn_scale(n, wl.z));
+                if (!pn_world_intersect(it->world, x, w, 0.0, INFINITY, self, false, &h) || prims[h.prim].light < 0) continue;
+                const pn_light_info *li = &ls->info[prims[h.prim].light];
+                double e = pn_light_emission_factor(li->light, li->is_sphere, -pn_dot(h.n, w));
+                if (e == 0.0) continue;
+                double pc = wl.z * PN_INV_PI;
+                pn_sa_light scratch;
+                const pn_sa_light *L = sa_for(&cache, it, li, h.prim, x, &scratch);
+                double pl = light_pick_prob(ls, li, h.prim) * pn_sa_light_pdf(L, w);
+                double wgt = mis_weight(it->s.mis_heuristic, pc, pl);
+                for (int c = 0; c < 3; ++c) f[c][j] += li->light->radiance[c] * e * wl.z * wgt / pc;
+            }
+            cnt->rays += (uint64_t)blk.n;
+        }
+        for (int j = 0; j < blk.n; ++j) {
+            double y[3] = {f[0][j] * scale[0], f[1][j] * scale[1], f[2][j] * scale[2]};
+            pn_accum3_add(acc, y);
+        }
+    }
+}
+
