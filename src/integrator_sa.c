@@ -40,9 +40,8 @@ static inline const pn_sa_light *sa_for(sa_cache *c, const pn_integrator *it, co
 
 /* Probability of choosing light l and, for a mesh, its triangle `prim`. */
 static inline double light_pick_prob(const pn_lights *ls, const pn_light_info *li, int32_t prim) {
-    double p = (ls->selection == PN_SELECT_ALL || ls->n == 1) ? 1.0 : pn_alias_pmf(&ls->choose, (int)(li - ls->info));
-    if (li->triangles.n > 1) p *= pn_alias_pmf(&li->triangles, prim - li->first_prim);
-    return p;
+    double p = (ls->selection == PN_SELECT_ALL || ls->n == 1) ? 1.0 : pn_lights_pick_pmf(ls, (int)(li - ls->info));
+    return p * pn_light_prim_pmf(li, prim);
 }
 
 /* A light sample by solid angle: the sample's unoccluded value per unit radiance (g), its full
@@ -64,9 +63,8 @@ static inline void sample_light_solid_angle(const pn_integrator *it, sa_cache *c
     out->fallback = false;
     out->y = x;
     out->prim = -1;
-    int32_t idx = li->first_prim;
-    double p_tri = 1.0;
-    if (li->triangles.n > 1) idx += pn_alias_sample(&li->triangles, pn_rng_next(extra), &p_tri, NULL);
+    double p_tri;
+    int32_t idx = pn_light_pick_prim(li, &u, &p_tri); /* remaps u.x for a mesh: stays stratified */
     const pn_prim *p = &pn_world_prims(it->world)[idx];
     pn_sa_light scratch;
     const pn_sa_light *L = sa_for(cache, it, li, idx, x, &scratch);

@@ -72,7 +72,7 @@ int pn_lights_init(pn_lights *ls, const pn_scene *scene, const pn_world *world, 
             for (int32_t t = 0; t < li->nprims; ++t) a[t] = prims[li->first_prim + t].area;
             char what[64];
             snprintf(what, sizeof what, "lights[%d] triangle areas", l);
-            int rc = pn_alias_init(&li->triangles, a, li->nprims, what, err);
+            int rc = pn_distrib1d_init(&li->triangles, a, li->nprims, what, err);
             free(a);
             if (rc) {
                 free(weights);
@@ -81,7 +81,7 @@ int pn_lights_init(pn_lights *ls, const pn_scene *scene, const pn_world *world, 
             }
         }
     }
-    int rc = pn_alias_init(&ls->choose, weights, ls->n, "light powers", err);
+    int rc = pn_distrib1d_init(&ls->choose, weights, ls->n, "light powers", err);
     free(weights);
     if (rc) {
         pn_lights_free(ls);
@@ -93,9 +93,9 @@ int pn_lights_init(pn_lights *ls, const pn_scene *scene, const pn_world *world, 
 void pn_lights_free(pn_lights *ls) {
     if (ls->info)
         for (int l = 0; l < ls->n; ++l)
-            if (ls->info[l].triangles.n) pn_alias_free(&ls->info[l].triangles);
+            if (ls->info[l].triangles.n) pn_distrib1d_free(&ls->info[l].triangles);
     free(ls->info);
-    if (ls->choose.n) pn_alias_free(&ls->choose);
+    if (ls->choose.n) pn_distrib1d_free(&ls->choose);
     memset(ls, 0, sizeof *ls);
 }
 

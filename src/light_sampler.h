@@ -5,7 +5,19 @@
  * default; concentric and rejection as alternatives; the deliberately wrong naive map only as a
  * planted bias for validation tests), spheres over their whole surface, meshes by picking a
  * triangle in proportion to its area. One light per shadow ray is picked in proportion to its
- * power (alias table), uniformly, or every light is sampled (scene-format.md, light_selection). */
+ * power, uniformly, or every light is sampled (scene-format.md, light_selection).
+ *
+ * Discrete choices keep the stratification of the pattern point (issue 3): the light, and a mesh
+ * light's triangle, are picked by inverting a CDF (pn_distrib1d, binary search) with u.x, and u.x
+ * is then remapped to its position inside the chosen interval, (u.x - cdf[i]) / pmf[i], which is
+ * again uniform on [0, 1) given the choice and monotone in u.x, so the pattern's strata stay
+ * strata of the light's own 2D warp (pbrt-v4's SampleDiscrete with a sample remap). An alias table
+ * would be O(1) but its remap is not monotone (an event's preimage is several pieces scattered
+ * over [0, 1)), and a separate uniform for the choice (what this replaced) decorrelates the
+ * choice from the point and so destroys the stratification altogether: on two_lights that left
+ * stratified/QMC patterns no better than independent ones. Each remap stretches u.x by 1/pmf,
+ * so a choice among N equal events costs log2(N) of u.x's 53 bits (a 10^6-triangle mesh keeps 33
+ * bits: far finer than any pattern's strata). */
 #ifndef PN_LIGHT_SAMPLER_H
 #define PN_LIGHT_SAMPLER_H
 
@@ -28,14 +40,14 @@ typedef struct pn_light_info {
     double area;          /* total emitting area */
     double power;         /* mean over RGB of the radiant flux */
     bool is_sphere;
-    pn_alias triangles;   /* mesh lights: triangle by area (n = 0 otherwise) */
+    pn_distrib1d triangles; /* mesh lights: triangle by area (n = 0 otherwise) */
 } pn_light_info;
 
 typedef struct pn_lights {
     pn_light_info *info;
     int n;
     pn_light_selection selection;
-    pn_alias choose; /* by power or uniform (unused for "all") */
+    pn_distrib1d choose; /* by power or uniform (unused for "all") */
     pn_disk_warp disk_warp;
     pn_triangle_warp triangle_warp;
 } pn_lights;
@@ -52,12 +64,29 @@ typedef struct pn_light_point {
 } pn_light_point;
 
 
-/* The light of one sample when no pass fixes it (selection power or uniform), drawn from the
- * sample's stream of extra uniforms; *pick = its probability. May remap the pattern point *u so
- * that the light's own sampling stays stratified (issue 3). */
+/* The light of one sample when no pass fixes it (selection power or uniform), chosen by u->x,
+ * which is remapped inside the light's CDF interval (see the top of this file); *pick = its
+ * probability. `extra` is no longer drawn from (kept for the callers' signature). */
 static inline const pn_light_info *pn_lights_pick(const pn_lights *ls, pn_vec2 *u, pn_rng *extra, double *pick) {
-    (void)u;
-    return &ls->info[pn_alias_sample(&ls->choose, pn_rng_next(extra), pick, NULL)];
+    (void)extra;
+    return &ls->info[pn_distrib1d_sample(&ls->choose, u->x, pick, &u->x)];
+}
+
+/* Probability that the light pick (pn_lights_pick) chooses light l. */
+static inline double pn_lights_pick_pmf(const pn_lights *ls, int l) { return pn_distrib1d_pmf(&ls->choose, l); }
+
+/* A mesh light's triangle for the pattern point *u (u->x chooses by area and is remapped, as for
+ * the light); returns its primitive index and sets *pmf (if not NULL). Other lights: their only
+ * primitive, pmf 1, u unchanged. */
+static inline int32_t pn_light_pick_prim(const pn_light_info *li, pn_vec2 *u, double *pmf) {
+    if (li->triangles.n > 1) return li->first_prim + pn_distrib1d_sample(&li->triangles, u->x, pmf, &u->x);
+    if (pmf) *pmf = 1.0;
+    return li->first_prim;
+}
+
+/* Probability that pn_light_pick_prim chooses primitive `prim` of light li. */
+static inline double pn_light_prim_pmf(const pn_light_info *li, int32_t prim) {
+    return li->triangles.n > 1 ? pn_distrib1d_pmf(&li->triangles, prim - li->first_prim) : 1.0;
 }
 
 /* Radiance arriving at x from point y (normal ny, primitive type) of light l, as the factor that
@@ -87,12 +116,14 @@ static inline pn_vec2 pn_warp_triangle(pn_triangle_warp w, pn_vec2 u) {
     }
 }
 
-/* Uniform area sample of light `li`. u: the 2D pattern point; u_extra: an independent uniform for
- * the triangle choice of a mesh; rng: only for the rejection disk warp (may be NULL otherwise). */
+/* Uniform area sample of light `li`. u: the 2D pattern point (a mesh's triangle is chosen by u.x,
+ * remapped: pn_light_pick_prim); u_extra: unused since the triangle choice keeps stratification
+ * (kept so that callers compile unchanged); rng: only for the rejection disk warp (may be NULL
+ * otherwise). */
 static inline void pn_light_sample_area(const pn_lights *ls, const pn_light_info *li, const pn_world *w, pn_vec2 u,
                           double u_extra, pn_rng *rng, pn_light_point *out) {
-    int32_t idx = li->first_prim;
-    if (li->triangles.n > 1) idx += pn_alias_sample(&li->triangles, u_extra, NULL, NULL);
+    (void)u_extra;
+    int32_t idx = pn_light_pick_prim(li, &u, NULL);
     const pn_prim *p = &pn_world_prims(w)[idx];
     out->prim = idx;
     out->pdf_area = 1.0 / li->area;

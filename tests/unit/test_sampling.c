@@ -116,6 +116,32 @@ static void test_distrib1d_known(void **state) {
     pn_distrib1d_free(&d);
 }
 
+/* The light and triangle choice (light_sampler.h) keeps stratification: with the N stratum
+ * centres u_k = (k + 0.5) / N of a stratified pattern's x, the points that choose event i are
+ * consecutive, and their remapped values are increasing with spacing 1 / (N pmf_i): again a
+ * set of stratum centres (up to the interval's end strata), so each event's own warp sees a
+ * stratified pattern. The remap is within 1e-12 of its definition (u - cdf_i) / pmf_i. */
+static void test_distrib1d_remap_keeps_strata(void **state) {
+    (void)state;
+    const double w[] = {3.0, 0.0, 1.0, 4.0, 0.5};
+    enum { NW = 5, N = 1024 };
+    pn_distrib1d d;
+    pn_error err = {0};
+    assert_int_equal(pn_distrib1d_init(&d, w, NW, "w", &err), 0);
+    int prev_i = -1;
+    double prev_r = -1.0;
+    for (int k = 0; k < N; ++k) {
+        double u = (k + 0.5) / N, pmf, r;
+        int i = pn_distrib1d_sample(&d, u, &pmf, &r);
+        assert_true(i >= prev_i); /* monotone: each event's preimage is one interval */
+        check_near("remap definition", r, (u - d.cdf[i]) / (d.cdf[i + 1] - d.cdf[i]), 1e-12);
+        assert_true(r >= 0.0 && r < 1.0);
+        if (i == prev_i) check_near("remap spacing", r - prev_r, 1.0 / (N * pmf), 1e-12);
+        prev_i = i, prev_r = r;
+    }
+    pn_distrib1d_free(&d);
+}
+
 static void expect_bad(const double *w, int n, const char *needle) {
     pn_error err = {0};
     pn_distrib1d d;
@@ -473,6 +499,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_power),
         cmocka_unit_test(test_distrib1d_known),
+        cmocka_unit_test(test_distrib1d_remap_keeps_strata),
         cmocka_unit_test(test_discrete_bad_input),
         cmocka_unit_test(test_discrete_pmf_agree),
         cmocka_unit_test(test_disk_known),

@@ -64,10 +64,19 @@ typedef struct warp1 {
     int use_max;         /* max of n+1 uniforms instead of inversion */
     pn_distrib1d *d;     /* or a discrete distribution ... */
     pn_alias *a;         /* ... sampled by alias table */
+    int remap;           /* distrib1d: the point is (event + remapped u, 0.5); 2 = mutant, u itself */
 } warp1;
 
 static pn_vec2 w1_sample(void *c, pn_rng *r) {
     const warp1 *w = c;
+    if (w->d && w->remap) {
+        /* The light / triangle choice of light_sampler.h: event i and u remapped into its
+         * interval. Jointly their density over [i, i+1) x [0,1) is pmf_i exactly when the pmf
+         * is right AND the remapped u is uniform given the event. */
+        double u = pn_rng_next(r), ur;
+        int i = pn_distrib1d_sample(w->d, u, NULL, &ur);
+        return pn_v2(i + (w->remap == 2 ? u : ur), 0.5);
+    }
     if (w->d) return pn_v2(pn_distrib1d_sample(w->d, pn_rng_next(r), NULL, NULL) + 0.5, 0.5);
     if (w->a) return pn_v2(pn_alias_sample(w->a, pn_rng_next(r), NULL, NULL) + 0.5, 0.5);
     double x = w->use_max ? pn_sample_power_max(r, (int)w->n) : pn_sample_power(pn_rng_next(r), w->n);
@@ -149,14 +158,14 @@ typedef struct chi2_case {
 
 /* Order matters only for the Sidak count: the PASS cases come first. */
 enum {
-    C_POWER_INV, C_POWER_INV_FRAC, C_POWER_MAX, C_DISTRIB1D, C_ALIAS,
+    C_POWER_INV, C_POWER_INV_FRAC, C_POWER_MAX, C_DISTRIB1D, C_DISTRIB1D_REMAP, C_ALIAS,
     C_DISK_POLAR, C_DISK_CONCENTRIC, C_DISK_REJECTION,
     C_TRIANGLE, C_TRIANGLE_HEITZ, C_TRIANGLE_FOLD, C_PARALLELOGRAM,
     C_SPHERE, C_SPHERE_REJECTION, C_HEMISPHERE, C_COSINE,
     C_CONE_MID, C_CONE_WIDE, C_CONE_TINY, C_CONE_SMALL_TILTED, C_CIRCLE,
     N_PASS_CASES,
     M_DISK_NAIVE = N_PASS_CASES, M_TRIANGLE_NAIVE, M_DISK_TILT_1PCT, M_DISK_SCALED_1PCT,
-    M_COSINE_VS_UNIFORM, M_ZERO_CELL, M_OUTSIDE, M_NAN_PDF,
+    M_COSINE_VS_UNIFORM, M_ZERO_CELL, M_OUTSIDE, M_NAN_PDF, M_DISTRIB1D_NO_REMAP,
     N_CASES
 };
 
@@ -165,6 +174,7 @@ static const chi2_case cases[N_CASES] = {
     [C_POWER_INV_FRAC] = {"power n=0.5 inversion", PN_CHI2_PASS},
     [C_POWER_MAX] = {"power n=3 max of uniforms", PN_CHI2_PASS},
     [C_DISTRIB1D] = {"distrib1d", PN_CHI2_PASS},
+    [C_DISTRIB1D_REMAP] = {"distrib1d choice + remapped u", PN_CHI2_PASS},
     [C_ALIAS] = {"alias", PN_CHI2_PASS},
     [C_DISK_POLAR] = {"disk polar", PN_CHI2_PASS},
     [C_DISK_CONCENTRIC] = {"disk concentric", PN_CHI2_PASS},
@@ -190,6 +200,7 @@ static const chi2_case cases[N_CASES] = {
     [M_ZERO_CELL] = {"MUTANT disk radius 1.05", PN_CHI2_ZERO_PDF_SAMPLE},
     [M_OUTSIDE] = {"MUTANT sample outside domain", PN_CHI2_OUTSIDE},
     [M_NAN_PDF] = {"MUTANT pdf NaN", PN_CHI2_BAD_PDF},
+    [M_DISTRIB1D_NO_REMAP] = {"MUTANT distrib1d choice + u not remapped", PN_CHI2_REJECTED},
 };
 
 /* Weights with zeros and a wide dynamic range for the discrete cases. */
@@ -208,7 +219,7 @@ static void run_case(void **state) {
     cfg.res_x = cfg.res_y = grid;
 
     warp2 w2 = {NULL, NULL, 1.0, 0};
-    warp1 w1 = {0, 0, NULL, NULL};
+    warp1 w1 = {0, 0, NULL, NULL, 0};
     pn_distrib1d dist = {0};
     pn_alias alias = {0};
     dirw dw;
@@ -228,6 +239,15 @@ static void run_case(void **state) {
         else assert_int_equal(pn_alias_init(&alias, k_weights, 12, "w", &err), 0), w1.a = &alias;
         cfg.sample = w1_sample, cfg.pdf = w1_pdf, cfg.ctx = &w1;
         cfg.x0 = 0, cfg.x1 = 12, cfg.y0 = 0, cfg.y1 = 1, cfg.res_x = 12, cfg.res_y = 1;
+        break;
+    case C_DISTRIB1D_REMAP: case M_DISTRIB1D_NO_REMAP:
+        /* 16 cells per event, so a non-uniform remapped u shows within each event. The mutant
+         * (u itself, not remapped) puts event i's samples in [i + cdf_i, i + cdf_i+1) only,
+         * leaving most of each event's cells empty: the statistic must reject it. */
+        assert_int_equal(pn_distrib1d_init(&dist, k_weights, 12, "w", &err), 0), w1.d = &dist;
+        w1.remap = id == C_DISTRIB1D_REMAP ? 1 : 2;
+        cfg.sample = w1_sample, cfg.pdf = w1_pdf, cfg.ctx = &w1;
+        cfg.x0 = 0, cfg.x1 = 12, cfg.y0 = 0, cfg.y1 = 1, cfg.res_x = 12 * 16, cfg.res_y = 1;
         break;
     case C_DISK_POLAR: w2.warp = pn_sample_disk_polar, w2.pdf = pn_disk_pdf, use_w2 = 1; break;
     case C_DISK_CONCENTRIC: w2.warp = pn_sample_disk_concentric, w2.pdf = pn_disk_pdf, use_w2 = 1; break;
@@ -340,7 +360,7 @@ static void test_harness_bookkeeping(void **state) {
     /* Pooling, counted by hand: p(x) = 3x^2 on 32 cells, N = 2000: cell i expects
      * 2000 (3i^2 + 3i + 1) / 32^3, below 5 for i <= 4 (3.72 at i = 4, 5.55 at i = 5); those 5
      * cells expect 2000 x 125 / 32768 = 7.6 together, so they form one pool: 28 cells, dof 27. */
-    warp1 pw = {2.0, 0, NULL, NULL};
+    warp1 pw = {2.0, 0, NULL, NULL, 0};
     cfg.sample = w1_sample, cfg.pdf = w1_pdf, cfg.ctx = &pw;
     cfg.res_x = 32, cfg.res_y = 1, cfg.samples = 2000;
     pn_chi2_run(&cfg, &r);
