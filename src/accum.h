@@ -42,6 +42,63 @@ static inline void pn_accum3_add_constant(pn_accum3 *a, const double y[3], uint6
     }
 }
 
+/* Adds b's samples to a (Chan et al.'s merge of shifted sums: b's deviations from its own K are
+ * moved to a's K). With a empty, a becomes a copy of b. */
+static inline void pn_accum3_merge(pn_accum3 *a, const pn_accum3 *b) {
+    if (b->n == 0) return;
+    if (a->n == 0) {
+        *a = *b;
+        return;
+    }
+    double n = (double)b->n;
+    for (int c = 0; c < 3; ++c) {
+        double dk = b->k[c] - a->k[c];
+        a->s2[c] += b->s2[c] + 2.0 * dk * b->s1[c] + n * dk * dk;
+        a->s1[c] += b->s1[c] + n * dk;
+    }
+    a->n += b->n;
+}
+
+/* Shifted sums of one scalar in PN_ACCUM_LANES interleaved lanes, for the vectorised sample
+ * loops: sample k of a call always goes to lane k mod PN_ACCUM_LANES, every lane uses the same
+ * shift K, and the lanes are summed in a fixed order at the end. So the bits do not depend on
+ * how the samples are cut into blocks (any block size that is a multiple of PN_ACCUM_LANES) or
+ * on the thread count, and the inner loop is a vector add per PN_ACCUM_LANES samples instead
+ * of a chain of dependent scalar adds. */
+#define PN_ACCUM_LANES 8
+
+typedef struct pn_lanes {
+    double s1[PN_ACCUM_LANES], s2[PN_ACCUM_LANES];
+} pn_lanes;
+
+static inline void pn_lanes_reset(pn_lanes *l) {
+    for (int i = 0; i < PN_ACCUM_LANES; ++i) l->s1[i] = l->s2[i] = 0.0;
+}
+
+/* Adds y[0 .. n-1], samples k0 .. k0+n-1 of the call with k0 a multiple of PN_ACCUM_LANES,
+ * shifted by k. */
+static inline void pn_lanes_add(pn_lanes *restrict l, const double *restrict y, int n, double k) {
+    int j = 0;
+    for (; j + PN_ACCUM_LANES <= n; j += PN_ACCUM_LANES)
+        for (int i = 0; i < PN_ACCUM_LANES; ++i) {
+            double d = y[j + i] - k;
+            l->s1[i] += d;
+            l->s2[i] += d * d;
+        }
+    for (int i = 0; j + i < n; ++i) {
+        double d = y[j + i] - k;
+        l->s1[i] += d;
+        l->s2[i] += d * d;
+    }
+}
+
+/* The lanes' sums in lane order. */
+static inline void pn_lanes_total(const pn_lanes *l, double *s1, double *s2) {
+    double a = 0.0, b = 0.0;
+    for (int i = 0; i < PN_ACCUM_LANES; ++i) a += l->s1[i], b += l->s2[i];
+    *s1 = a, *s2 = b;
+}
+
 static inline double pn_accum3_mean(const pn_accum3 *a, int c) {
     return a->n ? a->k[c] + a->s1[c] / (double)a->n : 0.0;
 }

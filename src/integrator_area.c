@@ -84,19 +84,37 @@ PN_VECTOR_CLONES static void area_block_points(const pn_integrator *it, const ar
     }
 }
 
-uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
-                            const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
-                            pn_accum3 *acc) {
+_Static_assert(PN_BLOCK % PN_ACCUM_LANES == 0, "a block must hold whole accumulator lanes");
+
+PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
+                                                    const pn_pattern_gen *pattern, uint64_t select_key,
+                                                    const double scale[3], pn_accum3 *acc) {
     const pn_lights *ls = &it->lights;
     bool per_light = ls->selection == PN_SELECT_ALL || ls->n == 1;
     int npass = per_light ? ls->n : 1;
+    /* One light in one pass: sample k is w_k a with the scalar weight w_k = V_k g_k and a[c] =
+     * L[c] scale[c], so only w is accumulated (one channel instead of three) and the sums are
+     * scaled at the end: mean by a, variance by a^2. */
+    bool scalar = per_light && ls->n == 1;
     double ux[PN_BLOCK], uy[PN_BLOCK], f[3][PN_BLOCK];
     int light_of[PN_BLOCK];
     unsigned char blocked[PN_BLOCK];
     pn_segment_block b;
+    pn_lanes lanes[3];
+    double K[3] = {0.0, 0.0, 0.0}; /* the shift: the call's first sample */
+    for (int c = 0; c < 3; ++c) pn_lanes_reset(&lanes[c]);
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
         b.n = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
         pn_pattern_fill(pattern, k0, b.n, ux, uy);
+        if (scalar) {
+            area_pass pass = {&ls->info[0], 1.0};
+            area_block_points(it, &pass, x, n, k0, ux, uy, select_key, &b, light_of);
+            pn_occluded_block(it->world, x, self, &b, blocked);
+            for (int j = 0; j < b.n; ++j) f[0][j] = blocked[j] ? 0.0 : b.g[j];
+            if (k0 == 0) K[0] = f[0][0];
+            pn_lanes_add(&lanes[0], f[0], b.n, K[0]);
+            continue;
+        }
         for (int j = 0; j < b.n; ++j) f[0][j] = f[1][j] = f[2][j] = 0.0;
         for (int ps = 0; ps < npass; ++ps) {
             area_pass pass = {per_light ? &ls->info[ps] : NULL, 1.0};
@@ -113,11 +131,25 @@ uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_vec3 x, pn_vec3 n
                 }
             }
         }
-        for (int j = 0; j < b.n; ++j) {
-            double y[3] = {f[0][j] * scale[0], f[1][j] * scale[1], f[2][j] * scale[2]};
-            pn_accum3_add(acc, y);
+        for (int c = 0; c < 3; ++c) {
+            for (int j = 0; j < b.n; ++j) f[c][j] *= scale[c];
+            if (k0 == 0) K[c] = f[c][0];
+            pn_lanes_add(&lanes[c], f[c], b.n, K[c]);
         }
     }
+    pn_accum3 out;
+    out.n = (uint64_t)pattern->count;
+    for (int c = 0; c < 3; ++c) {
+        double s1, s2;
+        if (scalar) {
+            double a = ls->info[0].light->radiance[c] * scale[c];
+            pn_lanes_total(&lanes[0], &s1, &s2);
+            out.k[c] = a * K[0], out.s1[c] = a * s1, out.s2[c] = a * a * s2;
+        } else {
+            pn_lanes_total(&lanes[c], &s1, &s2);
+            out.k[c] = K[c], out.s1[c] = s1, out.s2[c] = s2;
+        }
+    }
+    pn_accum3_merge(acc, &out);
     return (uint64_t)pattern->count * (uint64_t)npass;
 }
-

@@ -13,7 +13,9 @@
 
 #include "world.h"
 
+#ifndef PN_BLOCK /* tests build the kernels again with another size: the output must not change */
 #define PN_BLOCK 64
+#endif
 
 typedef struct pn_segment_block {
     int n;                      /* segments in use, <= PN_BLOCK */
