@@ -27,6 +27,17 @@ pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 find_package(Threads REQUIRED)
+# Embree 3 (Debian's libembree-dev): the shadow-ray back-end for large scenes. Optional: without
+# it `--visibility embree` is a clear error and AUTO uses our BVH.
+option(PENUMBRA_EMBREE "Use Embree 3 when found" ON)
+if(PENUMBRA_EMBREE)
+  find_package(embree 3 CONFIG QUIET)
+endif()
+if(embree_FOUND)
+  message(STATUS "Embree ${EMBREE_VERSION}: visibility back-end enabled")
+else()
+  message(STATUS "Embree 3 not found: no Embree visibility back-end")
+endif()
 
 enable_testing()
 add_subdirectory(src)

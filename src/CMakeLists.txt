@@ -10,6 +10,11 @@ target_include_directories(penumbra_core PUBLIC ${OPENEXR_INCLUDE_DIRS})
 target_link_libraries(penumbra_core PUBLIC PkgConfig::JANSSON PkgConfig::PNG OpenEXRCore-3_1
                       Threads::Threads m)
 
+if(embree_FOUND)
+  target_compile_definitions(penumbra_core PRIVATE PN_HAVE_EMBREE=1)
+  target_link_libraries(penumbra_core PUBLIC embree)
+endif()
+
 add_executable(penumbra main.c)
 target_link_libraries(penumbra PRIVATE penumbra_core)
 set_target_properties(penumbra PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

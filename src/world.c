@@ -5,9 +5,13 @@
 
 #include "bvh.h"
 #include "intersect.h"
+#include "visibility_embree.h"
 
-/* Below this many primitives a flat loop beats the BVH (no box tests, no stack). */
+/* Below this many primitives a flat loop beats the BVH for one ray (no box tests, no stack). */
 #define PN_BRUTE_FORCE_MAX 8
+/* AUTO: up to this many primitives the vectorised block test of shadow_block.c beats every
+ * per-ray back-end; beyond it Embree (or, without Embree, our BVH). Measured: see README. */
+#define PN_AUTO_BRUTE_FORCE_MAX 8
 #define PN_STACK_MAX 128
 
 struct pn_world {
@@ -15,8 +19,9 @@ struct pn_world {
     size_t nprims;
     pn_bvh bvh;
     pn_prim *leaf_prims; /* copies of prims in BVH leaf order: each leaf reads contiguous memory */
-    bool use_bvh;
-    pn_visibility vis;
+    bool use_bvh;      /* first-hit queries through the BVH (else a flat loop) */
+    pn_visibility vis; /* the shadow-segment back-end */
+    pn_embree *embree; /* when vis is PN_VIS_EMBREE */
     double scale;
 };
 
@@ -106,7 +111,7 @@ int pn_world_build(const pn_scene *scene, pn_world **out, pn_error *err) {
 
 int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, pn_error *err) {
     *out = NULL;
-    if (vis == PN_VIS_EMBREE)
+    if (vis == PN_VIS_EMBREE && !pn_embree_available())
         return pn_error_set(err, PN_EXIT_BAD_INPUT, "--visibility embree: this build has no Embree back-end");
     size_t total = 0;
     for (size_t i = 0; i < scene->nshapes; ++i) total += geometry_prim_count(&scene->shapes[i].geom);
@@ -141,9 +146,17 @@ int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, 
      * meaningful gap. */
     double far = fmax(pn_length(slo), pn_length(shi));
     for (size_t i = 0; i < total; ++i) w->prims[i].eps = 1e-12 * (w->scale + (isfinite(far) ? far : 0.0));
-    w->use_bvh = vis == PN_VIS_AUTO ? total > PN_BRUTE_FORCE_MAX : vis == PN_VIS_BVH;
-    w->vis = w->use_bvh ? PN_VIS_BVH : PN_VIS_BRUTE_FORCE;
-    int rc = 0;
+    /* First-hit queries (camera rays, directional sampling) always use our exact BVH beyond a
+     * handful of primitives; "brute-force" means brute force for every query. */
+    w->use_bvh = vis == PN_VIS_BRUTE_FORCE ? false : vis == PN_VIS_BVH || total > PN_BRUTE_FORCE_MAX;
+    if (vis == PN_VIS_AUTO)
+        vis = total <= PN_AUTO_BRUTE_FORCE_MAX ? PN_VIS_BRUTE_FORCE : pn_embree_available() ? PN_VIS_EMBREE : PN_VIS_BVH;
+    w->vis = vis;
+    int rc = vis == PN_VIS_EMBREE ? pn_embree_build(w->prims, total, &w->embree, err) : 0;
+    if (rc) {
+        free(lo), free(hi), pn_world_free(w);
+        return -1;
+    }
     if (w->use_bvh) rc = pn_bvh_build(&w->bvh, lo, hi, total, 2, err);
     free(lo);
     free(hi);
@@ -160,6 +173,7 @@ int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, 
 
 void pn_world_free(pn_world *w) {
     if (!w) return;
+    pn_embree_free(w->embree);
     pn_bvh_free(&w->bvh);
     free(w->leaf_prims);
     free(w->prims);
@@ -177,80 +191,87 @@ static inline pn_vec3 safe_inverse(pn_vec3 d) {
     return pn_v3(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
 }
 
-bool pn_world_intersect(const pn_world *w, pn_vec3 org, pn_vec3 dir, double tmin, double tmax,
-                        int32_t skip, bool camera_ray, pn_hit *hit) {
-    double best = tmax;
-    int32_t best_prim = -1;
-    if (!w->use_bvh) {
-        for (size_t i = 0; i < w->nprims; ++i) {
-            const pn_prim *p = &w->prims[i];
-            if ((int32_t)i == skip || (camera_ray && !p->visible_to_camera)) continue;
-            double t = pn_intersect_prim(p, org, dir, tmin, best);
-            if (t < best) best = t, best_prim = (int32_t)i;
-        }
-    } else {
-        pn_vec3 inv = safe_inverse(dir);
-        uint32_t stack[PN_STACK_MAX];
-        int sp = 0;
-        stack[sp++] = 0;
-        while (sp > 0) {
-            const pn_bvh_node *nd = &w->bvh.nodes[stack[--sp]];
-            if (!pn_bvh_node_hit(nd, org, inv, tmin, best)) continue;
-            if (nd->count == 0) {
-                stack[sp++] = nd->offset + 1;
-                stack[sp++] = nd->offset;
-                continue;
-            }
-            for (uint32_t k = 0; k < nd->count; ++k) {
-                const pn_prim *p = &w->leaf_prims[nd->offset + k];
-                if (p->id == skip || (camera_ray && !p->visible_to_camera)) continue;
-                double t = pn_intersect_prim(p, org, dir, tmin, best);
-                if (t < best) best = t, best_prim = p->id;
-            }
-        }
-    }
-    if (best_prim < 0) return false;
-    hit->t = best;
-    hit->prim = best_prim;
-    hit->p = pn_madd(org, dir, best);
-    hit->n = pn_prim_normal(&w->prims[best_prim], hit->p);
-    return true;
-}
+/* One ray query, nearest hit or any hit: the primitives skip0 and skip1 are left out, and camera
+ * rays leave out those not visible to the camera. */
+typedef struct ray_query {
+    pn_vec3 org, dir;
+    double tmin, best; /* best: tmax, shrinking to the nearest hit found */
+    int32_t skip0, skip1, hit;
+    bool camera_ray, any_hit;
+} ray_query;
 
-bool pn_world_occluded(const pn_world *w, pn_vec3 org, pn_vec3 to, int32_t skip0, int32_t skip1) {
-    pn_vec3 dir = pn_sub(to, org);
-    const double tmin = 0.0, tmax = 1.0;
-    if (!w->use_bvh) {
-        for (size_t i = 0; i < w->nprims; ++i) {
-            if ((int32_t)i == skip0 || (int32_t)i == skip1) continue;
-            if (pn_intersect_prim(&w->prims[i], org, dir, tmin, tmax) < tmax) return true;
-        }
-        return false;
-    }
-    pn_vec3 inv = safe_inverse(dir);
-    uint32_t stack[PN_STACK_MAX];
-    int sp = 0;
-    stack[sp++] = 0;
-    while (sp > 0) {
-        const pn_bvh_node *nd = &w->bvh.nodes[stack[--sp]];
-        if (!pn_bvh_node_hit(nd, org, inv, tmin, tmax)) continue;
-        if (nd->count == 0) {
-            stack[sp++] = nd->offset + 1;
-            stack[sp++] = nd->offset;
-            continue;
-        }
-        for (uint32_t k = 0; k < nd->count; ++k) {
-            const pn_prim *p = &w->leaf_prims[nd->offset + k];
-            if (p->id == skip0 || p->id == skip1) continue;
-            if (pn_intersect_prim(p, org, dir, tmin, tmax) < tmax) return true;
+/* Tests prims[0..n) (ids from p->id); true when an any-hit query is done. */
+static inline bool scan_prims(const pn_prim *prims, size_t n, ray_query *q) {
+    for (size_t k = 0; k < n; ++k) {
+        const pn_prim *p = &prims[k];
+        if (p->id == q->skip0 || p->id == q->skip1 || (q->camera_ray && !p->visible_to_camera)) continue;
+        double t = pn_intersect_prim(p, q->org, q->dir, q->tmin, q->best);
+        if (t < q->best) {
+            q->best = t, q->hit = p->id;
+            if (q->any_hit) return true;
         }
     }
     return false;
 }
 
+/* The one traversal of our BVH (or the flat loop in a small scene), shared by first-hit and
+ * shadow queries; any_hit is a constant at each call site, so each use compiles to its own loop. */
+static inline void world_query(const pn_world *w, ray_query *q) {
+    if (!w->use_bvh) {
+        scan_prims(w->prims, w->nprims, q);
+        return;
+    }
+    pn_vec3 inv = safe_inverse(q->dir);
+    uint32_t stack[PN_STACK_MAX];
+    int sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const pn_bvh_node *nd = &w->bvh.nodes[stack[--sp]];
+        if (!pn_bvh_node_hit(nd, q->org, inv, q->tmin, q->best)) continue;
+        if (nd->count == 0) {
+            stack[sp++] = nd->offset + 1;
+            stack[sp++] = nd->offset;
+        } else if (scan_prims(&w->leaf_prims[nd->offset], nd->count, q)) {
+            return;
+        }
+    }
+}
+
+bool pn_world_intersect(const pn_world *w, pn_vec3 org, pn_vec3 dir, double tmin, double tmax,
+                        int32_t skip, bool camera_ray, pn_hit *hit) {
+    ray_query q = {org, dir, tmin, tmax, skip, skip, -1, camera_ray, false};
+    world_query(w, &q);
+    if (q.hit < 0) return false;
+    hit->t = q.best;
+    hit->prim = q.hit;
+    hit->p = pn_madd(org, dir, q.best);
+    hit->n = pn_prim_normal(&w->prims[q.hit], hit->p);
+    return true;
+}
+
+static bool occluded_exact(const pn_world *w, pn_vec3 org, pn_vec3 to, int32_t skip0, int32_t skip1) {
+    ray_query q = {org, pn_sub(to, org), 0.0, 1.0, skip0, skip1, -1, false, true};
+    world_query(w, &q);
+    return q.hit >= 0;
+}
+
+bool pn_world_occluded(const pn_world *w, pn_vec3 org, pn_vec3 to, int32_t skip0, int32_t skip1) {
+    if (w->embree) {
+        double g = 1.0;
+        unsigned char blocked;
+        pn_embree_occluded_segments(w->embree, org, skip0, 1, &to.x, &to.y, &to.z, &skip1, &g, &blocked);
+        return blocked;
+    }
+    return occluded_exact(w, org, to, skip0, skip1);
+}
+
 void pn_world_occluded_segments(const pn_world *w, pn_vec3 org, int32_t self, int n, const double *yx,
                                 const double *yy, const double *yz, const int32_t *target, const double *g,
                                 unsigned char *blocked) {
+    if (w->embree) {
+        pn_embree_occluded_segments(w->embree, org, self, n, yx, yy, yz, target, g, blocked);
+        return;
+    }
     for (int j = 0; j < n; ++j)
-        blocked[j] = g[j] != 0.0 && pn_world_occluded(w, org, pn_v3(yx[j], yy[j], yz[j]), self, target[j]);
+        blocked[j] = g[j] != 0.0 && occluded_exact(w, org, pn_v3(yx[j], yy[j], yz[j]), self, target[j]);
 }

@@ -1,0 +1,302 @@
+#include "visibility_embree.h"
+
+#ifndef PN_HAVE_EMBREE
+
+bool pn_embree_available(void) { return false; }
+
+int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *err) {
+    (void)prims, (void)n;
+    *out = NULL;
+    return pn_error_set(err, PN_EXIT_BAD_INPUT, "--visibility embree: this build has no Embree back-end");
+}
+
+void pn_embree_free(pn_embree *e) { (void)e; }
+
+void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, int n, const double *yx,
+                                 const double *yy, const double *yz, const int32_t *target, const double *g,
+                                 unsigned char *blocked) {
+    (void)e, (void)org, (void)self, (void)yx, (void)yy, (void)yz, (void)target, (void)g;
+    for (int j = 0; j < n; ++j) blocked[j] = 0;
+}
+
+#else
+
+#include <embree3/rtcore.h>
+#include <math.h>
+#include <stdlib.h>
+#include <xmmintrin.h>
+
+#include "intersect.h"
+
+#define MASKED_MAX 31         /* geometries with a mask bit of their own; bit 31 is everyone else's */
+#define SHARED_BIT (1u << 31)
+#define FTZ_DAZ 0x8040u       /* MXCSR flush-to-zero (bit 15) and denormals-are-zero (bit 6) */
+#define PACKET 16
+
+/* One Embree geometry: its primIDs map to our primitive indices through ids. */
+typedef struct geom_desc {
+    const pn_embree *e;
+    const int32_t *ids;
+} geom_desc;
+
+struct pn_embree {
+    RTCDevice dev;
+    RTCScene scene;
+    const pn_prim *prims;
+    double margin;
+    unsigned *bit;   /* per primitive: its mask bit, or 0 when it shares a geometry */
+    int32_t *ids;    /* primitive indices, grouped by geometry */
+    geom_desc desc[MASKED_MAX + 3];
+    int ndesc;
+};
+
+/* Per-query data beside Embree's context (Embree hands the context pointer to every callback). */
+typedef struct query_ctx {
+    struct RTCIntersectContext rtc; /* first: callbacks cast the context back */
+    const pn_prim *prims;
+    pn_vec3 org;
+    int32_t self;
+    const double *yx, *yy, *yz;
+    const int32_t *target;
+    unsigned caller_csr, embree_csr;
+} query_ctx;
+
+bool pn_embree_available(void) { return true; }
+
+/* The exact decision, in double, for segment j against primitive `prim`. */
+static bool blocks(const query_ctx *q, int32_t prim, unsigned j) {
+    if (prim == q->self || prim == q->target[j]) return false;
+    pn_vec3 d = pn_sub(pn_v3(q->yx[j], q->yy[j], q->yz[j]), q->org);
+    return pn_intersect_prim(&q->prims[prim], q->org, d, 0.0, 1.0) < 1.0;
+}
+
+/* Field k of lane i of a ray packet of width N (rtcore_ray.h's RTCRayN layout: org xyz, tnear,
+ * dir xyz, time, tfar, mask, id, flags; the RTCRayN_* accessors are C++ only). */
+static inline float *ray_f(struct RTCRayN *r, unsigned N, int k, unsigned i) { return (float *)r + k * N + i; }
+static inline unsigned ray_id(struct RTCRayN *r, unsigned N, unsigned i) { return ((unsigned *)r)[10 * N + i]; }
+static inline unsigned hit_prim(struct RTCHitN *h, unsigned N, unsigned i) { return ((unsigned *)h)[5 * N + i]; }
+
+/* Occlusion filter of triangle and quad geometry: a float candidate counts only when the double
+ * test agrees. */
+static void occlusion_filter(const struct RTCFilterFunctionNArguments *a) {
+    const geom_desc *gd = a->geometryUserPtr;
+    const query_ctx *q = (const query_ctx *)a->context;
+    _mm_setcsr(q->caller_csr);
+    for (unsigned i = 0; i < a->N; ++i)
+        if (a->valid[i] && !blocks(q, gd->ids[hit_prim(a->hit, a->N, i)], ray_id(a->ray, a->N, i))) a->valid[i] = 0;
+    _mm_setcsr(q->embree_csr);
+}
+
+/* Disks and spheres: Embree traverses their boxes, the test is ours. */
+static void user_occluded(const struct RTCOccludedFunctionNArguments *a) {
+    const geom_desc *gd = a->geometryUserPtr;
+    const query_ctx *q = (const query_ctx *)a->context;
+    int32_t prim = gd->ids[a->primID];
+    _mm_setcsr(q->caller_csr);
+    for (unsigned i = 0; i < a->N; ++i)
+        if (a->valid[i] && blocks(q, prim, ray_id(a->ray, a->N, i))) *ray_f(a->ray, a->N, 8, i) = -INFINITY;
+    _mm_setcsr(q->embree_csr);
+}
+
+/* Never called (this scene serves occlusion queries only); Embree wants one set. */
+static void user_intersect(const struct RTCIntersectFunctionNArguments *a) { (void)a; }
+
+static float round_down(double x) {
+    float f = (float)x;
+    return (double)f > x ? nextafterf(f, -INFINITY) : f;
+}
+static float round_up(double x) {
+    float f = (float)x;
+    return (double)f < x ? nextafterf(f, INFINITY) : f;
+}
+
+static void user_bounds(const struct RTCBoundsFunctionArguments *a) {
+    const geom_desc *gd = a->geometryUserPtr;
+    double m = gd->e->margin;
+    pn_vec3 lo, hi;
+    pn_prim_bounds(&gd->e->prims[gd->ids[a->primID]], &lo, &hi);
+    a->bounds_o->lower_x = round_down(lo.x - m), a->bounds_o->upper_x = round_up(hi.x + m);
+    a->bounds_o->lower_y = round_down(lo.y - m), a->bounds_o->upper_y = round_up(hi.y + m);
+    a->bounds_o->lower_z = round_down(lo.z - m), a->bounds_o->upper_z = round_up(hi.z + m);
+}
+
+/* The k-gon v[0..k) (convex, planar) with every edge moved outward by m in its plane: vertex i
+ * moves along the outer bisector by m / sin(angle / 2), capped at 8 m. */
+static void fatten(const pn_vec3 *v, int k, double m, float *out) {
+    for (int i = 0; i < k; ++i) {
+        pn_vec3 u1 = pn_normalize(pn_sub(v[i], v[(i + k - 1) % k]));
+        pn_vec3 u2 = pn_normalize(pn_sub(v[i], v[(i + 1) % k]));
+        pn_vec3 bis = pn_add(u1, u2);
+        double lb = pn_length(bis), half_sin = 0.5 * pn_length(pn_sub(u1, u2));
+        double d = half_sin * 8.0 > 1.0 ? m / half_sin : 8.0 * m;
+        pn_vec3 q = lb > 0.0 ? pn_madd(v[i], bis, d / lb) : v[i];
+        out[3 * i] = (float)q.x, out[3 * i + 1] = (float)q.y, out[3 * i + 2] = (float)q.z;
+    }
+}
+
+static int polygon_of(const pn_prim *p, pn_vec3 *v) {
+    v[0] = p->p;
+    v[1] = pn_add(p->p, p->a);
+    if (p->type == PN_PRIM_TRIANGLE) return v[2] = pn_add(p->p, p->b), 3;
+    v[2] = pn_add(v[1], p->b);
+    v[3] = pn_add(p->p, p->b);
+    return 4;
+}
+
+static enum RTCGeometryType rtc_type(pn_prim_type t) {
+    return t == PN_PRIM_TRIANGLE ? RTC_GEOMETRY_TYPE_TRIANGLE
+         : t == PN_PRIM_PARALLELOGRAM ? RTC_GEOMETRY_TYPE_QUAD : RTC_GEOMETRY_TYPE_USER;
+}
+
+/* One geometry over the primitives ids[0..count), all of one Embree type. */
+static void add_geometry(pn_embree *e, enum RTCGeometryType type, const int32_t *ids, size_t count, unsigned mask) {
+    if (count == 0) return;
+    geom_desc *gd = &e->desc[e->ndesc++];
+    gd->e = e;
+    gd->ids = ids;
+    RTCGeometry geo = rtcNewGeometry(e->dev, type);
+    if (!geo) return; /* the device error is checked after the commit */
+    if (type == RTC_GEOMETRY_TYPE_USER) {
+        rtcSetGeometryUserPrimitiveCount(geo, (unsigned)count);
+        rtcSetGeometryBoundsFunction(geo, user_bounds, NULL);
+        rtcSetGeometryOccludedFunction(geo, user_occluded);
+        rtcSetGeometryIntersectFunction(geo, user_intersect);
+    } else {
+        int k = type == RTC_GEOMETRY_TYPE_TRIANGLE ? 3 : 4;
+        float *vb = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                            k * count);
+        unsigned *ib = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0,
+                                               k == 3 ? RTC_FORMAT_UINT3 : RTC_FORMAT_UINT4, k * sizeof(unsigned), count);
+        if (!vb || !ib) {
+            rtcReleaseGeometry(geo);
+            return;
+        }
+        for (size_t i = 0; i < count; ++i) {
+            pn_vec3 v[4];
+            polygon_of(&e->prims[ids[i]], v);
+            fatten(v, k, e->margin, vb + 3 * k * i);
+            for (int c = 0; c < k; ++c) ib[k * i + c] = (unsigned)(k * i + c);
+        }
+        rtcSetGeometryOccludedFilterFunction(geo, occlusion_filter);
+    }
+    rtcSetGeometryUserData(geo, gd);
+    rtcSetGeometryMask(geo, mask);
+    rtcCommitGeometry(geo);
+    rtcAttachGeometry(e->scene, geo);
+    rtcReleaseGeometry(geo);
+}
+
+int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *err) {
+    *out = NULL;
+    if (n > 0xfffffffu) return pn_error_set(err, PN_EXIT_BAD_INPUT, "too many primitives for Embree: %zu", n);
+    pn_embree *e = calloc(1, sizeof *e);
+    if (!e || !(e->bit = calloc(n ? n : 1, sizeof *e->bit)) || !(e->ids = malloc((n ? n : 1) * sizeof *e->ids))) {
+        if (e) free(e->bit);
+        free(e);
+        return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for the Embree scene (%zu primitives)", n);
+    }
+    e->prims = prims;
+    pn_vec3 lo = pn_v3(INFINITY, INFINITY, INFINITY), hi = pn_v3(-INFINITY, -INFINITY, -INFINITY);
+    for (size_t i = 0; i < n; ++i) {
+        pn_vec3 a, b;
+        pn_prim_bounds(&prims[i], &a, &b);
+        lo = pn_vmin(lo, a);
+        hi = pn_vmax(hi, b);
+    }
+    e->margin = n ? ldexp(fmax(pn_length(lo), pn_length(hi)) + pn_length(pn_sub(hi, lo)), -17) : 0.0;
+    e->dev = rtcNewDevice(NULL);
+    if (!e->dev) {
+        pn_embree_free(e);
+        return pn_error_set(err, PN_EXIT_RUNTIME, "Embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
+    }
+    e->scene = rtcNewScene(e->dev);
+    /* Own geometries (with a mask bit) for the first non-mesh primitives, lights first: they are
+     * the ends of most segments. */
+    size_t used = 0;
+    for (int pass = 0; pass < 2; ++pass)
+        for (size_t i = 0; i < n && used < MASKED_MAX; ++i) {
+            const pn_prim *p = &prims[i];
+            if (p->tri >= 0 || (pass == 0 ? p->light < 0 : p->light >= 0)) continue;
+            e->bit[i] = 1u << used;
+            e->ids[used] = (int32_t)i;
+            add_geometry(e, rtc_type(p->type), &e->ids[used], 1, e->bit[i]);
+            ++used;
+        }
+    /* The rest share one geometry per Embree type. */
+    for (int t = 0; t < 3; ++t) {
+        enum RTCGeometryType type = t == 0 ? RTC_GEOMETRY_TYPE_TRIANGLE : t == 1 ? RTC_GEOMETRY_TYPE_QUAD : RTC_GEOMETRY_TYPE_USER;
+        size_t begin = used;
+        for (size_t i = 0; i < n; ++i)
+            if (!e->bit[i] && rtc_type(prims[i].type) == type) e->ids[used++] = (int32_t)i;
+        add_geometry(e, type, &e->ids[begin], used - begin, SHARED_BIT);
+    }
+    rtcCommitScene(e->scene);
+    enum RTCError code = rtcGetDeviceError(e->dev);
+    if (code != RTC_ERROR_NONE) {
+        pn_embree_free(e);
+        return pn_error_set(err, PN_EXIT_RUNTIME, "Embree: building the scene of %zu primitives failed (error %d)", n,
+                            (int)code);
+    }
+    *out = e;
+    return 0;
+}
+
+void pn_embree_free(pn_embree *e) {
+    if (!e) return;
+    if (e->scene) rtcReleaseScene(e->scene);
+    if (e->dev) rtcReleaseDevice(e->dev);
+    free(e->bit);
+    free(e->ids);
+    free(e);
+}
+
+void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, int n, const double *yx,
+                                 const double *yy, const double *yz, const int32_t *target, const double *g,
+                                 unsigned char *blocked) {
+    query_ctx q;
+    rtcInitIntersectContext(&q.rtc); /* default flags: incoherent */
+    q.prims = e->prims;
+    q.org = org;
+    q.self = self;
+    q.yx = yx, q.yy = yy, q.yz = yz;
+    q.target = target;
+    q.caller_csr = _mm_getcsr();
+    q.embree_csr = q.caller_csr | FTZ_DAZ;
+    unsigned self_bit = self >= 0 ? e->bit[self] : 0;
+    _mm_setcsr(q.embree_csr);
+    for (int base = 0; base < n; base += PACKET) {
+        _Alignas(64) int valid[PACKET];
+        struct RTCRay16 r;
+        int any = 0;
+        /* Double arithmetic for the rays under the caller's MXCSR. */
+        _mm_setcsr(q.caller_csr);
+        for (int l = 0; l < PACKET; ++l) {
+            int j = base + l;
+            valid[l] = 0;
+            r.tfar[l] = 0.0f;
+            if (j >= n || g[j] == 0.0) continue;
+            pn_vec3 d = pn_sub(pn_v3(yx[j], yy[j], yz[j]), org);
+            double len = pn_length(d);
+            if (!(len > 0.0)) continue;
+            /* Start m before org and end m past y (see the header): contact blockers stay candidates. */
+            double delta = e->margin / len;
+            pn_vec3 o = pn_madd(org, d, -delta);
+            r.org_x[l] = (float)o.x, r.org_y[l] = (float)o.y, r.org_z[l] = (float)o.z;
+            r.dir_x[l] = (float)d.x, r.dir_y[l] = (float)d.y, r.dir_z[l] = (float)d.z;
+            r.tnear[l] = 0.0f;
+            r.tfar[l] = round_up(1.0 + 2.0 * delta);
+            r.time[l] = 0.0f;
+            r.mask[l] = ~(self_bit | (target[j] >= 0 ? e->bit[target[j]] : 0u));
+            r.id[l] = (unsigned)j;
+            r.flags[l] = 0;
+            valid[l] = -1;
+            any = 1;
+        }
+        _mm_setcsr(q.embree_csr);
+        if (any) rtcOccluded16(valid, e->scene, &q.rtc, &r);
+        for (int l = 0; l < PACKET && base + l < n; ++l) blocked[base + l] = valid[l] && r.tfar[l] == -INFINITY;
+    }
+    _mm_setcsr(q.caller_csr);
+}
+
+#endif
