@@ -12,6 +12,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "sa_math.h"
 #include "sampling.h"
 
 #define N_ROUNDTRIP 20000
@@ -140,6 +141,40 @@ static void test_distrib1d_remap_keeps_strata(void **state) {
         prev_i = i, prev_r = r;
     }
     pn_distrib1d_free(&d);
+}
+
+/* The vectorisable sincos of the block samplers (sa_math.h) against libm to the bound it states,
+ * PN_SA_SINCOS_MAX_ERR absolute, over [-8, 8] (the samplers' range) on a fine grid, at the
+ * reduction's boundaries (odd multiples of pi/4, where the kernels switch) and their
+ * neighbours, and near 0 with relative accuracy for sin (tiny angles of tiny lights). */
+static void test_sa_sincos(void **state) {
+    (void)state;
+    double worst = 0.0;
+    for (int i = 0; i <= 2000000; ++i) {
+        double x = -8.0 + 16.0 * i / 2000000.0, s, c;
+        pn_sa_sincos(x, &s, &c);
+        worst = fmax(worst, fmax(fabs(s - sin(x)), fabs(c - cos(x))));
+    }
+    for (int k = -11; k <= 11; ++k) {
+        /* 8 doubles either side of k pi/4 */
+        double lo = k * (PN_PI / 4.0), hi = lo, s, c;
+        for (int d = 0; d < 8; ++d, lo = nextafter(lo, -INFINITY), hi = nextafter(hi, INFINITY)) {
+            pn_sa_sincos(lo, &s, &c);
+            worst = fmax(worst, fmax(fabs(s - sin(lo)), fabs(c - cos(lo))));
+            pn_sa_sincos(hi, &s, &c);
+            worst = fmax(worst, fmax(fabs(s - sin(hi)), fabs(c - cos(hi))));
+        }
+    }
+    print_message("sincos: worst |error| vs libm %.3g (bound %.3g)\n", worst, PN_SA_SINCOS_MAX_ERR);
+    assert_true(worst <= PN_SA_SINCOS_MAX_ERR);
+    for (double x = 1e-300; x < 1e-2; x *= 3.7) {
+        double s, c;
+        pn_sa_sincos(x, &s, &c);
+        check_near("sin tiny (relative)", s / sin(x), 1.0, 4e-16);
+        pn_sa_sincos(-x, &s, &c);
+        check_near("sin tiny negative (relative)", s / sin(-x), 1.0, 4e-16);
+        check_near("cos tiny", c, cos(x), 2.3e-16);
+    }
 }
 
 static void expect_bad(const double *w, int n, const char *needle) {
@@ -500,6 +535,7 @@ int main(void) {
         cmocka_unit_test(test_power),
         cmocka_unit_test(test_distrib1d_known),
         cmocka_unit_test(test_distrib1d_remap_keeps_strata),
+        cmocka_unit_test(test_sa_sincos),
         cmocka_unit_test(test_discrete_bad_input),
         cmocka_unit_test(test_discrete_pmf_agree),
         cmocka_unit_test(test_disk_known),

@@ -15,7 +15,9 @@
  *     claimed at pdf 1/Omega (the approximate fallback of other renderers) are rejected.
  *  5. Inverse: invert(sample(u)) = u for spherical triangles and rectangles.
  * All configurations are built in a canonical frame and moved by a rigid motion, so no axis is
- * special. The default build runs 1e5 samples on 24 x 24 cells per chi-square; the `full`
+ * special. Built with PN_SA_TEST_BLOCK (test_solid_angle_block), every sample of 2-5 comes from
+ * the block sampler (sa_block.h) wherever it applies, and 2 also checks it against the scalar
+ * sampler (same point to 1e-9 of the light's size, same pdf). The default build runs 1e5 samples on 24 x 24 cells per chi-square; the `full`
  * variant (PN_SA_FULL) 2e6 on 64 x 64 and both with and without the motion. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -32,6 +34,7 @@
 #include "chi2.h"
 #include "disk_solid_angle.h"
 #include "rng.h"
+#include "sa_block.h"
 #include "solid_angle.h"
 #include "spherical_triangle.h"
 #include "stats.h"
@@ -304,8 +307,28 @@ static void prepare(const config *cf, pn_sa_light *P) {
     }
 }
 
+/* One sample of a prepared light: by the block sampler (one lane) in the block build where it
+ * applies, else by the scalar one. */
+static int draw(const pn_sa_light *P, pn_vec2 u, pn_rng *rng, pn_sa_sample *s) {
+#ifdef PN_SA_TEST_BLOCK
+    if (pn_sa_block_supported(P)) {
+        double wx, wy, wz, yx, yy, yz, d, p;
+        pn_sa_sample_block(P, 1, &u.x, &u.y, rng, &wx, &wy, &wz, &yx, &yy, &yz, &d, &p);
+        memset(s, 0, sizeof *s);
+        s->w = pn_v3(wx, wy, wz), s->y = pn_v3(yx, yy, yz), s->dist = d, s->pdf = p, s->tries = 1;
+        return p > 0.0;
+    }
+#endif
+    return pn_sa_light_sample(P, u, rng, s);
+}
+
 static int light_sample(const config *cf, pn_vec2 u, pn_rng *rng, pn_sa_sample *s) {
     const light *L = &cf->L;
+#ifdef PN_SA_TEST_BLOCK
+    pn_sa_light P;
+    prepare(cf, &P);
+    if (pn_sa_block_supported(&P)) return draw(&P, u, rng, s);
+#endif
     switch (L->k) {
     case L_TRI: return pn_sa_sample_triangle(cf->x, L->a, L->b, L->c, u, s);
     case L_PARA: return pn_sa_sample_parallelogram(cf->x, L->a, L->b, L->c, u, s);
@@ -418,8 +441,15 @@ static void check_consistency(const config *cf) {
         pn_sa_sample s2;
         pn_rng rej2 = rej2_state;
         assert_int_equal(pn_sa_light_sample(&P, u, &rej2, &s2), 1);
+#ifdef PN_SA_TEST_BLOCK
+        /* The block sampler computes the scalar map with other rounding: the same point. */
+        if (pn_length(pn_sub(s2.y, s.y)) > 1e-9 * (size + s.dist) || !(fabs(s2.pdf - s.pdf) <= 1e-12 * s.pdf))
+            fail_msg("%s: block sample (%.17g %.17g %.17g) pdf %.17g, scalar (%.17g %.17g %.17g) pdf %.17g", cf->name,
+                     s.y.x, s.y.y, s.y.z, s.pdf, s2.y.x, s2.y.y, s2.y.z, s2.pdf);
+#else
         if (memcmp(&s2.w, &s.w, sizeof s.w) || s2.pdf != s.pdf || pn_sa_light_pdf(&P, s.w) != p)
             fail_msg("%s: prepared form differs from the one-call helpers", cf->name);
+#endif
     }
 }
 
@@ -543,7 +573,7 @@ static pn_vec2 chi_sample_light(void *c, pn_rng *rng) {
     pn_vec2 u = pn_v2(pn_rng_next(rng), pn_rng_next(rng));
     if (x->mutant) return u; /* uniform (s, t) on a parallelogram */
     pn_sa_sample s;
-    if (!pn_sa_light_sample(&x->P, u, rng, &s)) return pn_v2(NAN, NAN);
+    if (!draw(&x->P, u, rng, &s)) return pn_v2(NAN, NAN);
     return light_coords(&x->cf->L, s.y);
 }
 
@@ -561,7 +591,7 @@ static pn_vec3 chi_sample_dir(void *c, pn_rng *rng) {
     chi_ctx *x = c;
     pn_vec2 u = pn_v2(pn_rng_next(rng), pn_rng_next(rng));
     pn_sa_sample s;
-    if (!pn_sa_light_sample(&x->P, u, rng, &s)) return pn_v3(NAN, NAN, NAN);
+    if (!draw(&x->P, u, rng, &s)) return pn_v3(NAN, NAN, NAN);
     return s.w;
 }
 
