@@ -7,6 +7,7 @@
 #define PN_ACCUM_H
 
 #include <stdint.h>
+#include <string.h>
 
 typedef struct pn_accum3 {
     uint64_t n;
@@ -77,19 +78,34 @@ static inline void pn_lanes_reset(pn_lanes *l) {
 
 /* Adds y[0 .. n-1], samples k0 .. k0+n-1 of the call with k0 a multiple of PN_ACCUM_LANES,
  * shifted by k. */
+#if defined(__GNUC__)
+/* The lanes as one GCC/Clang vector: the compiler keeps the sums in a register (a zmm with
+ * AVX-512, two ymm with AVX2, four xmm with SSE2: the same IEEE operations per lane, so the same
+ * bits). Written as a plain loop, GCC 12 transposed it into per-lane scalar reductions. */
+typedef double pn_lanes_vec __attribute__((vector_size(PN_ACCUM_LANES * sizeof(double))));
+#endif
+
 static inline void pn_lanes_add(pn_lanes *restrict l, const double *restrict y, int n, double k) {
     int j = 0;
-    for (; j + PN_ACCUM_LANES <= n; j += PN_ACCUM_LANES)
-        for (int i = 0; i < PN_ACCUM_LANES; ++i) {
+#if defined(__GNUC__)
+    pn_lanes_vec s1, s2, v;
+    memcpy(&s1, l->s1, sizeof s1);
+    memcpy(&s2, l->s2, sizeof s2);
+    for (; j + PN_ACCUM_LANES <= n; j += PN_ACCUM_LANES) {
+        memcpy(&v, y + j, sizeof v);
+        v -= k;
+        s1 += v;
+        s2 += v * v;
+    }
+    memcpy(l->s1, &s1, sizeof s1);
+    memcpy(l->s2, &s2, sizeof s2);
+#endif
+    for (; j < n; j += PN_ACCUM_LANES)
+        for (int i = 0; i < PN_ACCUM_LANES && j + i < n; ++i) {
             double d = y[j + i] - k;
             l->s1[i] += d;
             l->s2[i] += d * d;
         }
-    for (int i = 0; j + i < n; ++i) {
-        double d = y[j + i] - k;
-        l->s1[i] += d;
-        l->s2[i] += d * d;
-    }
 }
 
 /* The lanes' sums in lane order. */

@@ -14,46 +14,51 @@ typedef struct area_pass {
     double pick;
 } area_pass;
 
-/* Light points and weights of one pass over the block: the fast loop for a lone Lambertian
- * parallelogram (vectorisable, no calls), the general per-sample path otherwise. */
-PN_VECTOR_CLONES static void area_block_points(const pn_integrator *it, const area_pass *pass, pn_vec3 x, pn_vec3 n, int k0,
-                              const double *ux, const double *uy, uint64_t select_key, pn_segment_block *b,
-                              int *light_of) {
+/* The fast case: a Lambertian parallelogram light alone in its pass. Its samples form a fan
+ * (shadow_block.h) whose plane coordinates are the pattern points, cos_y |d| = m.(x - p) is the
+ * same for every sample (the distance of x from the light's plane), and cos_x |d| = n.d is
+ * linear in (u, v): a sample's weight is cx c / r^4 with one constant c, and no 3D point is
+ * stored. Returns false when the pass is not of that kind; *c <= 0 when x sees the light's
+ * back (every weight 0). */
+static bool area_fan(const pn_integrator *it, const area_pass *pass, pn_vec3 x, pn_fan *fan, double *c) {
+    const pn_light_info *li = pass->li;
+    if (!li || li->nprims != 1 || li->light->emission != PN_EMISSION_LAMBERTIAN || it->bias.drop_light_cos)
+        return false;
+    const pn_prim *p = &pn_world_prims(it->world)[li->first_prim];
+    if (p->type != PN_PRIM_PARALLELOGRAM) return false;
+    fan->o = p->p, fan->e1 = p->a, fan->e2 = p->b, fan->target = li->first_prim;
+    double cy = pn_dot(p->n, pn_sub(x, p->p));
+    double acy = cy < 0.0 && li->light->two_sided ? -cy : cy; /* |cos_y| for two-sided lights */
+    *c = acy * (li->area / pass->pick);                       /* times 1 / (pdf_A pick) */
+    return true;
+}
+
+/* Inlined into the multi-versioned caller: straight-line code the compiler vectorises. */
+static inline __attribute__((always_inline)) void fan_weights(const pn_fan *fan, pn_vec3 x, pn_vec3 n, double c,
+                                                              int nb, const double *restrict ux,
+                                                              const double *restrict uy, double *restrict g) {
+    const pn_vec3 d0 = pn_sub(fan->o, x), e1 = fan->e1, e2 = fan->e2;
+    const double c0 = pn_dot(n, d0), c1 = pn_dot(n, e1), c2 = pn_dot(n, e2);
+    for (int j = 0; j < nb; ++j) {
+        double dx = d0.x + ux[j] * e1.x + uy[j] * e2.x;
+        double dy = d0.y + ux[j] * e1.y + uy[j] * e2.y;
+        double dz = d0.z + ux[j] * e1.z + uy[j] * e2.z;
+        double r2 = dx * dx + dy * dy + dz * dz;
+        double cx = c0 + ux[j] * c1 + uy[j] * c2; /* |d| cos_x */
+        /* Computed unconditionally, then selected: a division under a branch would stop
+         * vectorisation. */
+        double val = cx * c / (r2 * r2);
+        g[j] = cx > 0.0 ? val : 0.0;
+    }
+}
+
+/* Light points and weights of one pass over the block, any light, warp and selection: the
+ * general per-sample path. */
+PN_VECTOR_CLONES static void area_block_points(const pn_integrator *it, const area_pass *pass, pn_vec3 x, pn_vec3 n,
+                                               int k0, const double *ux, const double *uy, uint64_t select_key,
+                                               pn_segment_block *b, int *light_of) {
     const pn_lights *ls = &it->lights;
     const pn_light_info *li = pass->li;
-    const pn_prim *prims = pn_world_prims(it->world);
-    if (li && li->nprims == 1 && prims[li->first_prim].type == PN_PRIM_PARALLELOGRAM &&
-        li->light->emission == PN_EMISSION_LAMBERTIAN && !it->bias.drop_light_cos) {
-        const pn_prim *p = &prims[li->first_prim];
-        const double scale = li->area / pass->pick; /* 1 / (pdf_A pick) */
-        const double mx = p->n.x, my = p->n.y, mz = p->n.z;
-        const double px = p->p.x, py = p->p.y, pz = p->p.z;
-        const double ax = p->a.x, ay = p->a.y, az = p->a.z, bx = p->b.x, by = p->b.y, bz = p->b.z;
-        const double flip = li->light->two_sided ? -1.0 : 1.0; /* |cos_y| for two-sided lights */
-        const int32_t target = li->first_prim;
-        const int nb = b->n;
-        double *restrict gx = b->yx, *restrict gy = b->yy, *restrict gz = b->yz, *restrict g = b->g;
-        int32_t *restrict tg = b->target;
-        /* Locals and restrict: the loop is straight-line code the compiler vectorises. */
-        for (int j = 0; j < nb; ++j) {
-            double yx = px + ux[j] * ax + uy[j] * bx;
-            double yy = py + ux[j] * ay + uy[j] * by;
-            double yz = pz + ux[j] * az + uy[j] * bz;
-            double dx = yx - x.x, dy = yy - x.y, dz = yz - x.z;
-            double r2 = dx * dx + dy * dy + dz * dz;
-            double cx = n.x * dx + n.y * dy + n.z * dz; /* |d| cos_x */
-            double cy = -(mx * dx + my * dy + mz * dz); /* |d| cos_y */
-            double acy = cy * (cy < 0.0 ? flip : 1.0);
-            /* Computed unconditionally, then selected: a division under a branch would stop
-             * vectorisation (it might trap). */
-            double val = cx * acy / (r2 * r2) * scale;
-            gx[j] = yx, gy[j] = yy, gz[j] = yz;
-            tg[j] = target;
-            g[j] = (cx > 0.0) & (acy > 0.0) ? val : 0.0;
-        }
-        b->common_target = target;
-        return;
-    }
     b->common_target = -1;
     for (int j = 0; j < b->n; ++j) {
         /* Extra uniforms of sample k (light choice, mesh triangle, rejection warps): a block of
@@ -84,6 +89,31 @@ PN_VECTOR_CLONES static void area_block_points(const pn_integrator *it, const ar
     }
 }
 
+/* w[j] = V g of sample k0 + j in one pass: the fan for the fast case, else the general points
+ * and the block's visibility. */
+static inline __attribute__((always_inline)) void pass_weights(const pn_integrator *it, const area_pass *pass,
+                                                               pn_vec3 x, pn_vec3 n, int32_t self, int k0, int nb,
+                                                               const double *ux, const double *uy,
+                                                               uint64_t select_key, int *light_of, double *w) {
+    pn_fan fan;
+    double c;
+    if (area_fan(it, pass, x, &fan, &c)) {
+        if (!(c > 0.0)) {
+            for (int j = 0; j < nb; ++j) w[j] = 0.0;
+            return;
+        }
+        fan_weights(&fan, x, n, c, nb, ux, uy, w);
+        pn_occlude_fan(it->world, x, self, &fan, nb, ux, uy, w);
+        return;
+    }
+    pn_segment_block b;
+    unsigned char blocked[PN_BLOCK];
+    b.n = nb;
+    area_block_points(it, pass, x, n, k0, ux, uy, select_key, &b, light_of);
+    pn_occluded_block(it->world, x, self, &b, blocked);
+    for (int j = 0; j < nb; ++j) w[j] = blocked[j] ? 0.0 : b.g[j];
+}
+
 _Static_assert(PN_BLOCK % PN_ACCUM_LANES == 0, "a block must hold whole accumulator lanes");
 
 PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
@@ -96,45 +126,40 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
      * L[c] scale[c], so only w is accumulated (one channel instead of three) and the sums are
      * scaled at the end: mean by a, variance by a^2. */
     bool scalar = per_light && ls->n == 1;
-    double ux[PN_BLOCK], uy[PN_BLOCK], f[3][PN_BLOCK];
+    double ux[PN_BLOCK], uy[PN_BLOCK], w[PN_BLOCK], f[3][PN_BLOCK];
     int light_of[PN_BLOCK];
-    unsigned char blocked[PN_BLOCK];
-    pn_segment_block b;
     pn_lanes lanes[3];
     double K[3] = {0.0, 0.0, 0.0}; /* the shift: the call's first sample */
     for (int c = 0; c < 3; ++c) pn_lanes_reset(&lanes[c]);
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
-        b.n = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
-        pn_pattern_fill(pattern, k0, b.n, ux, uy);
+        int nb = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
+        pn_pattern_fill(pattern, k0, nb, ux, uy);
         if (scalar) {
             area_pass pass = {&ls->info[0], 1.0};
-            area_block_points(it, &pass, x, n, k0, ux, uy, select_key, &b, light_of);
-            pn_occluded_block(it->world, x, self, &b, blocked);
-            for (int j = 0; j < b.n; ++j) f[0][j] = blocked[j] ? 0.0 : b.g[j];
-            if (k0 == 0) K[0] = f[0][0];
-            pn_lanes_add(&lanes[0], f[0], b.n, K[0]);
+            pass_weights(it, &pass, x, n, self, k0, nb, ux, uy, select_key, light_of, w);
+            if (k0 == 0) K[0] = w[0];
+            pn_lanes_add(&lanes[0], w, nb, K[0]);
             continue;
         }
-        for (int j = 0; j < b.n; ++j) f[0][j] = f[1][j] = f[2][j] = 0.0;
+        for (int j = 0; j < nb; ++j) f[0][j] = f[1][j] = f[2][j] = 0.0;
         for (int ps = 0; ps < npass; ++ps) {
             area_pass pass = {per_light ? &ls->info[ps] : NULL, 1.0};
-            area_block_points(it, &pass, x, n, k0, ux, uy, select_key, &b, light_of);
-            pn_occluded_block(it->world, x, self, &b, blocked);
+            pass_weights(it, &pass, x, n, self, k0, nb, ux, uy, select_key, light_of, w);
             if (pass.li) {
                 const double *L = pass.li->light->radiance;
                 for (int c = 0; c < 3; ++c)
-                    for (int j = 0; j < b.n; ++j) f[c][j] += blocked[j] ? 0.0 : L[c] * b.g[j];
+                    for (int j = 0; j < nb; ++j) f[c][j] += L[c] * w[j];
             } else {
-                for (int j = 0; j < b.n; ++j) {
+                for (int j = 0; j < nb; ++j) {
                     const double *L = ls->info[light_of[j]].light->radiance;
-                    for (int c = 0; c < 3; ++c) f[c][j] += blocked[j] ? 0.0 : L[c] * b.g[j];
+                    for (int c = 0; c < 3; ++c) f[c][j] += L[c] * w[j];
                 }
             }
         }
         for (int c = 0; c < 3; ++c) {
-            for (int j = 0; j < b.n; ++j) f[c][j] *= scale[c];
+            for (int j = 0; j < nb; ++j) f[c][j] *= scale[c];
             if (k0 == 0) K[c] = f[c][0];
-            pn_lanes_add(&lanes[c], f[c], b.n, K[c]);
+            pn_lanes_add(&lanes[c], f[c], nb, K[c]);
         }
     }
     pn_accum3 out;

@@ -38,8 +38,9 @@ pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
     }
     case PN_PATTERN_STRATIFIED: {
         int i = k % g->nx, j = k / g->nx;
-        double x = (i + pn_rng_uniform(g->key, c)) / g->nx;
-        double y = (j + pn_rng_uniform(g->key, c + 1)) / g->ny;
+        /* Times the reciprocal cell count, as in pn_pattern_fill (a multiply, not a division). */
+        double x = (i + pn_rng_uniform(g->key, c)) * (1.0 / g->nx);
+        double y = (j + pn_rng_uniform(g->key, c + 1)) * (1.0 / g->ny);
         return pn_v2(x < 1.0 ? x : PN_ONE_MINUS_EPSILON, y < 1.0 ? y : PN_ONE_MINUS_EPSILON);
     }
     case PN_PATTERN_HALTON: return pn_halton_2d((uint64_t)k, (uint64_t)g->count, g->key);
@@ -53,23 +54,25 @@ pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
 PN_VECTOR_CLONES void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, double *ux, double *uy) {
     switch (g->kind) {
     case PN_PATTERN_INDEPENDENT:
-        for (int j = 0; j < n; ++j) {
-            uint64_t c = 2 * (uint64_t)(k0 + j);
-            ux[j] = pn_rng_uniform(g->key, c);
-            uy[j] = pn_rng_uniform(g->key, c + 1);
+        /* Counters 2k and 2k + 1 (rng.h: stepping the mixer's input, not multiplying). */
+        for (uint64_t j = 0, z = pn_rng_input(g->key, 2 * (uint64_t)k0); j < (uint64_t)n; ++j, z += 2 * PN_RNG_GAMMA) {
+            ux[j] = pn_rng_uniform_input(z);
+            uy[j] = pn_rng_uniform_input(z + PN_RNG_GAMMA);
         }
         break;
     case PN_PATTERN_STRATIFIED: {
         /* Cell (k mod nx, k div nx) in double arithmetic, exact for k < 2^52, so the loop has no
-         * integer division and vectorises; the values equal pn_pattern_point's. */
-        const double nx = g->nx, ny = g->ny, inv_nx = 1.0 / g->nx;
-        for (int j = 0; j < n; ++j) {
-            uint64_t k = (uint64_t)(k0 + j), c = 2 * k;
-            double kd = (double)k;
+         * integer division and vectorises; the values equal pn_pattern_point's. Cells are
+         * scaled by the reciprocals, not divided: a division costs the vector units ~10x a
+         * multiply. */
+        const double nx = g->nx, inv_nx = 1.0 / g->nx, inv_ny = 1.0 / g->ny;
+        uint64_t z = pn_rng_input(g->key, 2 * (uint64_t)k0); /* counters 2k, 2k + 1 */
+        for (int j = 0; j < n; ++j, z += 2 * PN_RNG_GAMMA) {
+            double kd = (double)(k0 + j);
             double r = floor((kd + 0.5) * inv_nx);
             double i = kd - r * nx;
-            double x = (i + pn_rng_uniform(g->key, c)) / nx;
-            double y = (r + pn_rng_uniform(g->key, c + 1)) / ny;
+            double x = (i + pn_rng_uniform_input(z)) * inv_nx;
+            double y = (r + pn_rng_uniform_input(z + PN_RNG_GAMMA)) * inv_ny;
             ux[j] = x < 1.0 ? x : PN_ONE_MINUS_EPSILON;
             uy[j] = y < 1.0 ? y : PN_ONE_MINUS_EPSILON;
         }

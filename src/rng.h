@@ -34,6 +34,12 @@ static inline double pn_rng_uniform(uint64_t key, uint64_t counter) {
     return (double)(pn_rng_bits(key, counter) >> 11) * 0x1.0p-53;
 }
 
+/* The same uniform from the mixer's input z = key + (counter + 1) * PN_RNG_GAMMA: loops over
+ * consecutive counters step z by PN_RNG_GAMMA (an add per uniform instead of a 64-bit
+ * multiply; the values are identical). pn_rng_input gives the first z. */
+static inline uint64_t pn_rng_input(uint64_t key, uint64_t counter) { return key + (counter + 1) * PN_RNG_GAMMA; }
+static inline double pn_rng_uniform_input(uint64_t z) { return (double)(pn_mix64(z) >> 11) * 0x1.0p-53; }
+
 /* A sequential generator for code that just wants "the next number" (tests, rejection loops):
  * still counter-based underneath, so it is reproducible from (key, start). */
 typedef struct pn_rng { uint64_t key, counter; } pn_rng;

@@ -63,3 +63,94 @@ PN_VECTOR_CLONES void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t se
         }
     }
 }
+
+/* One planar occluder against a fan. With D = n.d(s,t) (d = y - x) and num = n.(p - x), the
+ * crossing is at t_seg = num / D and the occluder coordinates are u = U / D, v = V / D, where
+ * U = (x - p).ua D + num d.ua (likewise V; for a disk the vector Q = (x - p) D + num d): all
+ * linear in (s, t). Multiplying by sign(num) makes the denominator positive wherever
+ * 0 < t_seg, so the tests of planar_block_kind become, division-free:
+ *   0 < t_seg < 1 and |num - D| > eps   <=>   D' > |num| + eps
+ *   0 <= u <= 1                         <=>   0 <= U' <= D'   (and so on per kind). */
+static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim *p, pn_vec3 x, const pn_fan *f, int n,
+                                                                  const double *restrict s, const double *restrict t,
+                                                                  double *restrict g, const int kind) {
+    double num = pn_dot(p->n, pn_sub(p->p, x));
+    if (fabs(num) <= p->eps) return; /* x lies in its plane: it blocks nothing */
+    const double sg = num > 0.0 ? 1.0 : -1.0, anum = fabs(num), dmin = anum + p->eps;
+    const pn_vec3 d0 = pn_sub(f->o, x), oq = pn_sub(x, p->p);
+    /* D' = sg n.d and, for the kinds, U' = (oq.ua) D' + |num| d.ua, V' likewise, Q' = oq D' + |num| d. */
+    const double D0 = sg * pn_dot(p->n, d0), D1 = sg * pn_dot(p->n, f->e1), D2 = sg * pn_dot(p->n, f->e2);
+    double c[3][3]; /* U', V' or Q'x, Q'y, Q'z: constant, s and t coefficients */
+    if (kind < 2) {
+        const pn_vec3 *dir[2] = {&p->ua, &p->va};
+        for (int k = 0; k < 2; ++k) {
+            double o = pn_dot(oq, *dir[k]);
+            c[k][0] = o * D0 + anum * pn_dot(d0, *dir[k]);
+            c[k][1] = o * D1 + anum * pn_dot(f->e1, *dir[k]);
+            c[k][2] = o * D2 + anum * pn_dot(f->e2, *dir[k]);
+        }
+    } else {
+        const double oc[3] = {oq.x, oq.y, oq.z}, dc[3] = {d0.x, d0.y, d0.z};
+        const double ac[3] = {f->e1.x, f->e1.y, f->e1.z}, bc[3] = {f->e2.x, f->e2.y, f->e2.z};
+        for (int k = 0; k < 3; ++k) {
+            c[k][0] = oc[k] * D0 + anum * dc[k];
+            c[k][1] = oc[k] * D1 + anum * ac[k];
+            c[k][2] = oc[k] * D2 + anum * bc[k];
+        }
+    }
+    const double u0 = c[0][0], u1 = c[0][1], u2 = c[0][2], v0 = c[1][0], v1 = c[1][1], v2 = c[1][2];
+    const double w0 = c[2][0], w1 = c[2][1], w2 = c[2][2], r2 = p->r * p->r;
+    for (int j = 0; j < n; ++j) {
+        double D = D0 + s[j] * D1 + t[j] * D2;
+        double U = u0 + s[j] * u1 + t[j] * u2, V = v0 + s[j] * v1 + t[j] * v2;
+        int inside;
+        if (kind == 0) inside = (U >= 0.0) & (U <= D) & (V >= 0.0) & (V <= D);
+        else if (kind == 1) inside = (U >= 0.0) & (V >= 0.0) & (U + V <= D);
+        else {
+            double W = w0 + s[j] * w1 + t[j] * w2;
+            inside = U * U + V * V + W * W <= r2 * (D * D);
+        }
+        g[j] = (D > dmin) & inside ? 0.0 : g[j];
+    }
+}
+
+static inline pn_vec3 fan_point(const pn_fan *f, double s, double t) {
+    return pn_v3(f->o.x + s * f->e1.x + t * f->e2.x, f->o.y + s * f->e1.y + t * f->e2.y,
+                 f->o.z + s * f->e1.z + t * f->e2.z);
+}
+
+PN_VECTOR_CLONES void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self, const pn_fan *fan, int n,
+                                     const double *s, const double *t, double *g) {
+    if (pn_world_visibility(w) != PN_VIS_BRUTE_FORCE) {
+        /* The back-ends take end points: the same points the light sampler makes. */
+        double yx[PN_BLOCK], yy[PN_BLOCK], yz[PN_BLOCK];
+        int32_t target[PN_BLOCK];
+        unsigned char blocked[PN_BLOCK];
+        for (int j = 0; j < n; ++j) {
+            pn_vec3 y = fan_point(fan, s[j], t[j]);
+            yx[j] = y.x, yy[j] = y.y, yz[j] = y.z;
+            target[j] = fan->target;
+        }
+        pn_world_occluded_segments(w, x, self, n, yx, yy, yz, target, g, blocked);
+        for (int j = 0; j < n; ++j) g[j] = blocked[j] ? 0.0 : g[j];
+        return;
+    }
+    const pn_prim *prims = pn_world_prims(w);
+    size_t np = pn_world_prim_count(w);
+    for (size_t i = 0; i < np; ++i) {
+        if ((int32_t)i == self || (int32_t)i == fan->target) continue;
+        const pn_prim *p = &prims[i];
+        switch (p->type) {
+        case PN_PRIM_PARALLELOGRAM: fan_planar_kind(p, x, fan, n, s, t, g, 0); break;
+        case PN_PRIM_TRIANGLE: fan_planar_kind(p, x, fan, n, s, t, g, 1); break;
+        case PN_PRIM_DISK: fan_planar_kind(p, x, fan, n, s, t, g, 2); break;
+        case PN_PRIM_SPHERE:
+            for (int j = 0; j < n; ++j) {
+                if (g[j] == 0.0) continue;
+                pn_vec3 y = fan_point(fan, s[j], t[j]);
+                if (pn_intersect_sphere(p, x, pn_sub(y, x), 0.0, 1.0) < 1.0) g[j] = 0.0;
+            }
+            break;
+        }
+    }
+}

@@ -25,6 +25,22 @@ typedef struct pn_segment_block {
     double g[PN_BLOCK];         /* the caller's weights: segments with g == 0 need no test */
 } pn_segment_block;
 
+/* A fan: the segments from one shading point x to points y_j = o + s_j e1 + t_j e2 of one plane
+ * (a planar light, every segment ending on its primitive `target`), given by their plane
+ * coordinates (s_j, t_j). Against a planar occluder the segment parameter and the occluder
+ * coordinates of the crossing point are ratios of functions linear in (s, t) with one common
+ * denominator (a projective map), so one segment costs three linear forms and a few compares,
+ * no division and no 3D point: the leanest brute-force test there is. */
+typedef struct pn_fan {
+    pn_vec3 o, e1, e2;
+    int32_t target;
+} pn_fan;
+
+/* Sets g[j] = 0 for every blocked segment j < n (n <= PN_BLOCK) of the fan; segments with
+ * g[j] == 0 stay 0. Same rules as pn_occluded_block; up to rounding the same decisions. */
+void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self, const pn_fan *fan, int n, const double *s,
+                    const double *t, double *g);
+
 /* Sets blocked[j] = 1 for every segment j (with g[j] != 0) from x to y[j] that is blocked, 0 for
  * the others. */
 void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t self, const pn_segment_block *b, unsigned char *blocked);
