@@ -32,6 +32,7 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
 #define SHARED_BIT (1u << 31)
 #define FTZ_DAZ 0x8040u       /* MXCSR flush-to-zero (bit 15) and denormals-are-zero (bit 6) */
 #define PACKET 16
+#define CHUNK 64              /* rays set up per MXCSR switch */
 
 /* One Embree geometry: its primIDs map to our primitive indices through ids. */
 typedef struct geom_desc {
@@ -263,38 +264,41 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
     q.caller_csr = _mm_getcsr();
     q.embree_csr = q.caller_csr | FTZ_DAZ;
     unsigned self_bit = self >= 0 ? e->bit[self] : 0;
-    _mm_setcsr(q.embree_csr);
-    for (int base = 0; base < n; base += PACKET) {
-        _Alignas(64) int valid[PACKET];
-        struct RTCRay16 r;
-        int any = 0;
-        /* Double arithmetic for the rays under the caller's MXCSR. */
-        _mm_setcsr(q.caller_csr);
-        for (int l = 0; l < PACKET; ++l) {
-            int j = base + l;
-            valid[l] = 0;
-            r.tfar[l] = 0.0f;
-            if (j >= n || g[j] == 0.0) continue;
-            pn_vec3 d = pn_sub(pn_v3(yx[j], yy[j], yz[j]), org);
+    enum { MAXP = CHUNK / PACKET };
+    _Alignas(64) int valid[MAXP][PACKET];
+    struct RTCRay16 r[MAXP];
+    /* All rays of the block first (double arithmetic under the caller's MXCSR), then one switch
+     * to FTZ/DAZ for the Embree calls: a MXCSR write costs a pipeline drain. */
+    for (int base = 0; base < n; base += CHUNK) {
+        int m = n - base < CHUNK ? n - base : CHUNK, np = (m + PACKET - 1) / PACKET;
+        for (int j = 0; j < np * PACKET; ++j) {
+            int k = j / PACKET, l = j % PACKET, s = base + j;
+            struct RTCRay16 *rk = &r[k];
+            valid[k][l] = 0;
+            rk->tfar[l] = 0.0f;
+            if (j >= m || g[s] == 0.0) continue;
+            pn_vec3 d = pn_sub(pn_v3(yx[s], yy[s], yz[s]), org);
             double len = pn_length(d);
             if (!(len > 0.0)) continue;
             /* Start m before org and end m past y (see the header): contact blockers stay candidates. */
             double delta = e->margin / len;
             pn_vec3 o = pn_madd(org, d, -delta);
-            r.org_x[l] = (float)o.x, r.org_y[l] = (float)o.y, r.org_z[l] = (float)o.z;
-            r.dir_x[l] = (float)d.x, r.dir_y[l] = (float)d.y, r.dir_z[l] = (float)d.z;
-            r.tnear[l] = 0.0f;
-            r.tfar[l] = round_up(1.0 + 2.0 * delta);
-            r.time[l] = 0.0f;
-            r.mask[l] = ~(self_bit | (target[j] >= 0 ? e->bit[target[j]] : 0u));
-            r.id[l] = (unsigned)j;
-            r.flags[l] = 0;
-            valid[l] = -1;
-            any = 1;
+            float tfar = (float)(1.0 + 3.0 * delta);
+            if ((double)tfar < 1.0 + 2.0 * delta) tfar = round_up(1.0 + 2.0 * delta);
+            rk->org_x[l] = (float)o.x, rk->org_y[l] = (float)o.y, rk->org_z[l] = (float)o.z;
+            rk->dir_x[l] = (float)d.x, rk->dir_y[l] = (float)d.y, rk->dir_z[l] = (float)d.z;
+            rk->tnear[l] = 0.0f;
+            rk->tfar[l] = tfar;
+            rk->time[l] = 0.0f;
+            rk->mask[l] = ~(self_bit | (target[s] >= 0 ? e->bit[target[s]] : 0u));
+            rk->id[l] = (unsigned)s;
+            rk->flags[l] = 0;
+            valid[k][l] = -1;
         }
         _mm_setcsr(q.embree_csr);
-        if (any) rtcOccluded16(valid, e->scene, &q.rtc, &r);
-        for (int l = 0; l < PACKET && base + l < n; ++l) blocked[base + l] = valid[l] && r.tfar[l] == -INFINITY;
+        for (int k = 0; k < np; ++k) rtcOccluded16(valid[k], e->scene, &q.rtc, &r[k]);
+        _mm_setcsr(q.caller_csr);
+        for (int j = 0; j < m; ++j) blocked[base + j] = valid[j / PACKET][j % PACKET] && r[j / PACKET].tfar[j % PACKET] == -INFINITY;
     }
     _mm_setcsr(q.caller_csr);
 }
