@@ -13,6 +13,7 @@
 #include "exr_io.h"
 #include "probes.h"
 #include "ref_run.h"
+#include "render.h"
 
 static const char usage[] =
     "usage: penumbra reference SCENE.json -o REF.exr [options]\n"
@@ -25,38 +26,26 @@ static const char usage[] =
     "  --exact            clip and project in exact arithmetic too (slow; the hybrid default\n"
     "                     agrees with it to ~1e-15)\n"
     "  --stats            print timing and counters (key=value) on stdout\n"
-    "  --quiet            no progress bar\n";
+    "  --quiet            no progress bar\n"
+    "  --max-memory SIZE  refuse to start when the run needs more (e.g. 512M, 8G, none;\n"
+    "                     default: half of the physical memory or of the cgroup limit)\n";
 
-enum { OPT_THREADS = 256, OPT_RES, OPT_JSON, OPT_EXACT, OPT_STATS, OPT_QUIET, OPT_PROBES };
+enum { OPT_THREADS = 256, OPT_RES, OPT_JSON, OPT_EXACT, OPT_STATS, OPT_QUIET, OPT_PROBES, OPT_MAXMEM };
 
 static const struct option long_opts[] = {
     {"output", required_argument, 0, 'o'},   {"threads", required_argument, 0, OPT_THREADS},
     {"resolution", required_argument, 0, OPT_RES}, {"json", required_argument, 0, OPT_JSON},
     {"exact", no_argument, 0, OPT_EXACT},    {"stats", no_argument, 0, OPT_STATS},
     {"quiet", no_argument, 0, OPT_QUIET},    {"probes", required_argument, 0, OPT_PROBES},
-    {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
+    {"max-memory", required_argument, 0, OPT_MAXMEM}, {"help", no_argument, 0, 'h'},
+    {0, 0, 0, 0}};
 
 typedef struct ref_args {
     const char *scene, *out, *json, *probes;
     int threads, width, height;
-    bool exact, stats, quiet, help;
+    bool exact, stats, quiet, help, max_memory_given;
+    uint64_t max_memory; /* 0: no limit */
 } ref_args;
-
-static int parse_resolution(const char *v, int *w, int *h, pn_error *err) {
-    const char *x = strchr(v, 'x');
-    char a[32];
-    if (!x || (size_t)(x - v) >= sizeof a)
-        return pn_error_set(err, PN_EXIT_BAD_INPUT, "reference: --resolution: expected WxH, got '%s'", v);
-    memcpy(a, v, (size_t)(x - v));
-    a[x - v] = 0;
-    if (pn_cli_int("--resolution (width)", a, 1, PN_MAX_FILM_DIM, w, err) ||
-        pn_cli_int("--resolution (height)", x + 1, 1, PN_MAX_FILM_DIM, h, err))
-        return -1;
-    if ((double)*w * *h > PN_MAX_FILM_PIXELS)
-        return pn_error_set(err, PN_EXIT_BAD_INPUT, "reference: --resolution: %dx%d exceeds %u pixels", *w, *h,
-                            PN_MAX_FILM_PIXELS);
-    return 0;
-}
 
 static int parse_args(int argc, char **argv, ref_args *a, pn_error *err) {
     memset(a, 0, sizeof *a);
@@ -64,7 +53,7 @@ static int parse_args(int argc, char **argv, ref_args *a, pn_error *err) {
     opterr = 0;
     optind = 1;
     int c;
-    while ((c = getopt_long(argc, argv, "o:h", long_opts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, ":o:h", long_opts, NULL)) != -1) {
         const char *v = optarg;
         switch (c) {
         case 'o': a->out = v; break;
@@ -73,30 +62,35 @@ static int parse_args(int argc, char **argv, ref_args *a, pn_error *err) {
             if (pn_cli_int("--threads", v, 1, 256, &a->threads, err)) return -1;
             break;
         case OPT_RES:
-            if (parse_resolution(v, &a->width, &a->height, err)) return -1;
+            if (pn_cli_resolution("--resolution", v, &a->width, &a->height, err)) return -1;
             break;
         case OPT_JSON: a->json = v; break;
         case OPT_EXACT: a->exact = true; break;
         case OPT_STATS: a->stats = true; break;
         case OPT_QUIET: a->quiet = true; break;
         case OPT_PROBES: a->probes = v; break;
+        case OPT_MAXMEM:
+            if (pn_cli_size("--max-memory", v, &a->max_memory, err)) return -1;
+            a->max_memory_given = true;
+            break;
         case ':':
-            return pn_error_set(err, PN_EXIT_BAD_INPUT, "reference: option '%s' needs a value", argv[optind - 1]);
+            return pn_error_set(err, PN_EXIT_BAD_INPUT, "option %s needs a value", argv[optind - 1]);
         default:
-            return pn_error_set(err, PN_EXIT_BAD_INPUT, "reference: unknown option '%s' (see --help)", argv[optind - 1]);
+            return pn_error_set(err, PN_EXIT_BAD_INPUT, "unknown option '%s' (see penumbra reference --help)", argv[optind - 1]);
         }
     }
-    if (optind >= argc) return pn_error_set(err, PN_EXIT_BAD_INPUT, "reference: missing SCENE.json (see --help)");
+    if (optind >= argc) return pn_error_set(err, PN_EXIT_BAD_INPUT, "missing SCENE.json (see penumbra reference --help)");
     a->scene = argv[optind++];
-    if (optind < argc) return pn_error_set(err, PN_EXIT_BAD_INPUT, "reference: unexpected argument '%s'", argv[optind]);
-    if (!a->out) return pn_error_set(err, PN_EXIT_BAD_INPUT, "reference: missing -o OUT (.exr, or .csv with --probes)");
+    if (optind < argc) return pn_error_set(err, PN_EXIT_BAD_INPUT, "unexpected argument '%s'", argv[optind]);
+    if (!a->out) return pn_error_set(err, PN_EXIT_BAD_INPUT, "missing -o OUT (.exr, or .csv with --probes)");
+    if (!a->max_memory_given) a->max_memory = pn_cli_default_max_memory();
     return 0;
 }
 
 /* Outputs are begun before any computing (an unwritable path fails at once) and committed
  * together at the end, or all aborted: a failed run leaves no new file (as in penumbra render). */
 static int write_json(pn_atomic *f, json_t *root, pn_error *err) {
-    if (!root) return pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory for JSON");
+    if (!root) return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for JSON");
     if (json_dumpf(root, f->fp, JSON_INDENT(2) | JSON_REAL_PRECISION(17)) != 0 || fputc('\n', f->fp) == EOF)
         return pn_error_set(err, PN_EXIT_RUNTIME, "%s: write failed", f->final_path);
     return 0;
@@ -154,6 +148,30 @@ static json_t *probe_json(const pn_scene *sc, const pn_probe *pr, size_t n, cons
     return arr;
 }
 
+/* The up-front memory estimate (--max-memory; docs/hardening.md). Besides the world (as in
+ * render): the occluder candidate lists (an upper bound: every light primitive x every
+ * primitive), the results in double twice (the workers' shared mapping and the copy it is
+ * gathered into) and the float image, and an allowance per worker process for CGAL's
+ * arrangements and the pages a fork copies (measured: a whole run of a canonical scene at
+ * 24x24 on one process peaks at 5.5-7 MB resident). */
+#define MEM_PER_WORKER ((uint64_t)16 << 20)
+
+static void reference_memory(const pn_scene *sc, size_t nprobes, bool probes, int procs, pn_mem_estimate *m) {
+    memset(m, 0, sizeof *m);
+    pn_render_memory_world(sc, PN_VIS_AUTO, m);
+    uint64_t n = pn_render_scene_prims(sc, NULL), nl = 0;
+    for (size_t i = 0; i < sc->nlights; i++)
+        nl += sc->lights[i].geom.type == PN_SHAPE_MESH ? sc->lights[i].geom.u.mesh.ntriangles : 1;
+    pn_mem_add(m, "occluder candidates", (nl * n + n + 1) * sizeof(size_t));
+    if (probes) {
+        pn_mem_add(m, "probes", nprobes * (sizeof(pn_probe) + 2 * 3 * (sc->nlights ? sc->nlights : 1) * sizeof(double)));
+    } else {
+        uint64_t px = (uint64_t)sc->film.width * (uint64_t)sc->film.height;
+        pn_mem_add(m, "image", px * (6 * sizeof(float) + 2 * 3 * sizeof(double)));
+    }
+    pn_mem_add(m, "workers", (uint64_t)procs * MEM_PER_WORKER);
+}
+
 static int run(int argc, char **argv, pn_error *err) {
     ref_args a;
     if (parse_args(argc, argv, &a, err)) return -1;
@@ -178,6 +196,11 @@ static int run(int argc, char **argv, pn_error *err) {
         pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: named as two outputs", a.out);
         goto done_scene;
     }
+    size_t nprobes = 0;
+    if (a.probes && pn_probes_load(a.probes, &probes, &nprobes, err)) goto done_scene;
+    pn_mem_estimate mem;
+    reference_memory(&sc, nprobes, a.probes != NULL, threads, &mem);
+    if (pn_mem_check(&mem, a.max_memory, a.max_memory_given, err)) goto done_scene;
     pn_atomic_install_signal_cleanup();
     if (pn_atomic_begin(&out_main, a.out, err)) goto done_scene;
     main_open = true;
@@ -190,10 +213,9 @@ static int run(int argc, char **argv, pn_error *err) {
     pn_par_report rep;
     size_t n_items_probe = 0;
     if (a.probes) {
-        size_t n;
-        if (pn_probes_load(a.probes, &probes, &n, err)) goto done;
+        size_t n = nprobes;
         if (!(E = malloc(n * 3 * (sc.nlights ? sc.nlights : 1) * sizeof *E))) {
-            pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory for %zu probes", n);
+            pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu probes", n);
             goto done;
         }
         n_items_probe = n;
@@ -235,9 +257,9 @@ done:
     json_decref(meta);
     pn_image_free(&img);
     free(E);
-    free(probes);
     pn_ref_scene_free(&rs);
 done_scene:
+    free(probes);
     if (main_open) pn_atomic_abort(&out_main);
     if (json_open) pn_atomic_abort(&out_json);
     pn_scene_free(&sc);
@@ -248,7 +270,9 @@ int main(int argc, char **argv) {
     pn_error err;
     pn_error_clear(&err);
     if (run(argc, argv, &err)) {
-        fprintf(stderr, "penumbra reference: %s\n", err.msg);
+        /* Messages from the reference modules may start with "reference: " themselves. */
+        const char *msg = strncmp(err.msg, "reference: ", 11) == 0 ? err.msg + 11 : err.msg;
+        fprintf(stderr, "penumbra reference: %s\n", msg);
         return err.status ? err.status : PN_EXIT_RUNTIME;
     }
     return 0;

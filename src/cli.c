@@ -1,6 +1,8 @@
 #define _GNU_SOURCE
 #include "cli.h"
 
+#include <ctype.h>
+
 #include <errno.h>
 #include <getopt.h>
 #include <limits.h>
@@ -10,6 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#include "scene.h"
 
 int pn_cli_check_long_options(const char *cmd, int argc, char **argv, const struct option *opts, pn_error *err) {
     for (int i = 1; i < argc; ++i) {
@@ -67,6 +71,112 @@ int pn_cli_double(const char *opt, const char *text, double lo, double hi, doubl
         return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: must be in [%g, %g], got %g", opt, lo, hi, v);
     *out = v;
     return 0;
+}
+
+int pn_cli_resolution(const char *opt, const char *text, int *w, int *h, pn_error *err) {
+    const char *x = strchr(text, 'x');
+    char wbuf[32], name[64];
+    size_t len = x ? (size_t)(x - text) : 0;
+    if (!x || len == 0 || len >= sizeof wbuf)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: expected WxH, got '%s'", opt, text);
+    memcpy(wbuf, text, len);
+    wbuf[len] = '\0';
+    snprintf(name, sizeof name, "%s width", opt);
+    if (pn_cli_int(name, wbuf, 1, PN_MAX_FILM_DIM, w, err)) return -1;
+    snprintf(name, sizeof name, "%s height", opt);
+    if (pn_cli_int(name, x + 1, 1, PN_MAX_FILM_DIM, h, err)) return -1;
+    if ((uint64_t)*w * (uint64_t)*h > PN_MAX_FILM_PIXELS)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: %dx%d exceeds %u pixels", opt, *w, *h, PN_MAX_FILM_PIXELS);
+    return 0;
+}
+
+int pn_cli_size(const char *opt, const char *text, uint64_t *bytes, pn_error *err) {
+    if (strcmp(text, "none") == 0) {
+        *bytes = 0;
+        return 0;
+    }
+    char *end;
+    errno = 0;
+    double v = isdigit((unsigned char)text[0]) ? strtod(text, &end) : (end = (char *)text, -1.0);
+    double unit = 1.0;
+    if (end != text && *end) {
+        switch (toupper((unsigned char)*end)) {
+        case 'K': unit = 0x1p10; break;
+        case 'M': unit = 0x1p20; break;
+        case 'G': unit = 0x1p30; break;
+        case 'T': unit = 0x1p40; break;
+        default: unit = 0.0;
+        }
+        if (unit > 0.0) {
+            ++end;
+            if (*end == 'i') ++end;
+            if (*end == 'B' || *end == 'b') ++end;
+        }
+    }
+    if (end == text || *end != '\0' || unit == 0.0 || errno == ERANGE || !isfinite(v) || v < 0)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: expected a size like 512M or 8G (or none), got '%s'", opt,
+                            text);
+    double b = v * unit;
+    if (b < 0x1p20 || b > 0x1p60)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: must be between 1M and 1024P, got '%s'", opt, text);
+    *bytes = (uint64_t)b;
+    return 0;
+}
+
+/* The memory this process may use: physical memory, or the cgroup v2 limit when smaller. */
+static uint64_t usable_memory(void) {
+    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+    uint64_t phys = pages > 0 && page > 0 ? (uint64_t)pages * (uint64_t)page : (uint64_t)4 << 30;
+    FILE *f = fopen("/sys/fs/cgroup/memory.max", "r");
+    if (f) {
+        unsigned long long lim;
+        if (fscanf(f, "%llu", &lim) == 1 && lim > 0 && lim < phys) phys = lim; /* "max" = none */
+        fclose(f);
+    }
+    return phys;
+}
+
+uint64_t pn_cli_default_max_memory(void) { return usable_memory() / 2; }
+
+const char *pn_cli_format_bytes(uint64_t bytes, char buf[32]) {
+    static const char *units[] = {"KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+    if (bytes < 1024) {
+        snprintf(buf, 32, "%llu B", (unsigned long long)bytes);
+        return buf;
+    }
+    double v = (double)bytes / 1024.0;
+    int u = 0;
+    while (v >= 1024.0 && u < 5) v /= 1024.0, ++u;
+    snprintf(buf, 32, "%.1f %s", v, units[u]);
+    return buf;
+}
+
+void pn_mem_add(pn_mem_estimate *m, const char *name, uint64_t bytes) {
+    m->total = bytes > UINT64_MAX - m->total ? UINT64_MAX : m->total + bytes;
+    if (bytes == 0) return;
+    for (int i = 0; i < m->n; ++i)
+        if (m->name[i] == name || strcmp(m->name[i], name) == 0) {
+            m->bytes[i] = bytes > UINT64_MAX - m->bytes[i] ? UINT64_MAX : m->bytes[i] + bytes;
+            return;
+        }
+    if (m->n < PN_MEM_ITEMS) m->name[m->n] = name, m->bytes[m->n++] = bytes;
+}
+
+int pn_mem_check(const pn_mem_estimate *m, uint64_t limit, int given, pn_error *err) {
+    if (limit == 0 || m->total <= limit) return 0;
+    char parts[512] = "", a[32], b[32], c[32];
+    for (int i = 0; i < m->n; ++i) {
+        size_t k = strlen(parts);
+        snprintf(parts + k, sizeof parts - k, "%s%s %s", i ? ", " : "", m->name[i], pn_cli_format_bytes(m->bytes[i], a));
+    }
+    if (given)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "needs about %s (%s), more than --max-memory %s",
+                            pn_cli_format_bytes(m->total, a), parts, pn_cli_format_bytes(limit, b));
+    return pn_error_set(err, PN_EXIT_BAD_INPUT,
+                        "needs about %s (%s), more than the default --max-memory %s (half of %s): give a larger "
+                        "--max-memory to run it anyway",
+                        pn_cli_format_bytes(m->total, a), parts, pn_cli_format_bytes(limit, b),
+                        pn_cli_format_bytes(usable_memory(), c));
 }
 
 char *pn_cli_replace_ext(const char *path, const char *new_ext) {

@@ -20,6 +20,43 @@ int pn_cli_int(const char *opt, const char *text, long lo, long hi, int *out, pn
 int pn_cli_u64(const char *opt, const char *text, uint64_t *out, pn_error *err);
 int pn_cli_double(const char *opt, const char *text, double lo, double hi, double *out, pn_error *err);
 
+/* "WxH" (e.g. "640x480"), each side in [1, PN_MAX_FILM_DIM] and W*H <= PN_MAX_FILM_PIXELS (the
+ * film limits of scene.h). opt names the option in messages ("--resolution"). The one parser of
+ * a resolution for every tool (render, reference, export-pov, pov, pov-mask). */
+int pn_cli_resolution(const char *opt, const char *text, int *w, int *h, pn_error *err);
+
+/* A memory size: a number (fractions allowed) with an optional binary suffix K, M, G or T
+ * (KiB, MiB, GiB, TiB; case-insensitive, an optional trailing "B" or "iB"), e.g. "512M",
+ * "8G", "1.5G", "1073741824"; must be >= 1 MiB. "none" means no limit (*bytes = 0). */
+int pn_cli_size(const char *opt, const char *text, uint64_t *bytes, pn_error *err);
+
+/* The default --max-memory: half of the memory this process may use, i.e. of the smaller of
+ * the physical memory and the cgroup limit (/sys/fs/cgroup/memory.max, v2, when set). Half,
+ * because the validator runs several renders and references side by side (validate --jobs)
+ * and a run that wants more than half the machine is nearly always a typo in a resolution or a
+ * sample count; refusing it up front beats being killed by the OOM killer an hour in. */
+uint64_t pn_cli_default_max_memory(void);
+
+/* "1.5 GiB", "640.0 MiB", "12.0 KiB", "512 B" into buf. */
+const char *pn_cli_format_bytes(uint64_t bytes, char buf[32]);
+
+/* What a run needs, by item (up to PN_MEM_ITEMS named parts), for the up-front check. */
+#define PN_MEM_ITEMS 10
+typedef struct pn_mem_estimate {
+    uint64_t total;
+    int n;
+    const char *name[PN_MEM_ITEMS];
+    uint64_t bytes[PN_MEM_ITEMS];
+} pn_mem_estimate;
+
+/* Adds a named part (saturating at UINT64_MAX; parts of 0 bytes are not listed). */
+void pn_mem_add(pn_mem_estimate *m, const char *name, uint64_t bytes);
+
+/* Refuses (PN_EXIT_BAD_INPUT, one line) when m->total exceeds limit (0: no limit):
+ * "needs about 1.6 GiB (image planes 1.5 GiB, ...), more than --max-memory 512.0 MiB
+ * (the default: half of 24.0 GiB) ...". given: the limit came from --max-memory. */
+int pn_mem_check(const pn_mem_estimate *m, uint64_t limit, int given, pn_error *err);
+
 /* "dir/name.exr" -> "dir/name" + new_ext (the extension, if any, of the last component replaced). */
 char *pn_cli_replace_ext(const char *path, const char *new_ext);
 

@@ -2,9 +2,12 @@
 #define _GNU_SOURCE
 #include <getopt.h>
 #include <jansson.h>
+#include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "atomic_file.h"
 #include "cli.h"
@@ -37,11 +40,16 @@ static const char usage[] =
     "  --png OUT.png         also write an sRGB preview\n"
     "  --exposure STOPS      preview exposure (default 0)\n"
     "  --json OUT.json       metadata path (default: OUT with extension .json)\n"
-    "  --quiet               no progress bar\n";
+    "  --quiet               no progress bar\n"
+    "  --max-memory SIZE     refuse to start when the run needs more (e.g. 512M, 8G, none;\n"
+    "                        default: half of the physical memory or of the cgroup limit)\n"
+    "  --partial-on-interrupt  on SIGINT/SIGTERM finish the tiles in progress and write the\n"
+    "                        image so far, marked partial (exit 130); without it: no output\n";
 
 enum {
     OPT_SPP = 256, OPT_SHADOW, OPT_LS, OPT_PATTERN, OPT_FIXED, OPT_RANDOM, OPT_PIXEL, OPT_SEL, OPT_MIS,
-    OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES, OPT_VIS
+    OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES, OPT_VIS,
+    OPT_MAXMEM, OPT_PARTIAL
 };
 
 static const struct option long_opts[] = {
@@ -55,15 +63,17 @@ static const struct option long_opts[] = {
     {"threads", required_argument, 0, OPT_THREADS}, {"png", required_argument, 0, OPT_PNG},
     {"exposure", required_argument, 0, OPT_EXPOSURE}, {"json", required_argument, 0, OPT_JSON},
     {"quiet", no_argument, 0, OPT_QUIET},         {"probes", required_argument, 0, OPT_PROBES},
-    {"visibility", required_argument, 0, OPT_VIS}, {"help", no_argument, 0, 'h'},                {0, 0, 0, 0}};
+    {"visibility", required_argument, 0, OPT_VIS}, {"max-memory", required_argument, 0, OPT_MAXMEM},
+    {"partial-on-interrupt", no_argument, 0, OPT_PARTIAL}, {"help", no_argument, 0, 'h'},
+    {0, 0, 0, 0}};
 
 /* What the user asked for on the command line; -1 / NULL = not given (scene default). */
 typedef struct render_args {
     const char *scene, *out, *png, *json, *probes;
     int spp, shadow_rays, threads, width, height;
     int light_sampling, pattern, pixel_sampling, light_selection, mis_heuristic, fixed;
-    bool seed_given, quiet;
-    uint64_t seed;
+    bool seed_given, quiet, partial, max_memory_given;
+    uint64_t seed, max_memory; /* max_memory 0: no limit */
     double exposure;
     pn_disk_warp disk_warp;
     pn_triangle_warp tri_warp;
@@ -72,21 +82,6 @@ typedef struct render_args {
 
 static int bad_choice(pn_error *err, const char *opt, const char *v, const char *choices) {
     return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: unknown value '%s' (expected %s)", opt, v, choices);
-}
-
-static int parse_resolution(const char *v, int *w, int *h, pn_error *err) {
-    char *x = strchr(v, 'x');
-    if (!x) return pn_error_set(err, PN_EXIT_BAD_INPUT, "--resolution: expected WxH, got '%s'", v);
-    char wbuf[32];
-    size_t len = (size_t)(x - v);
-    if (len == 0 || len >= sizeof wbuf) return pn_error_set(err, PN_EXIT_BAD_INPUT, "--resolution: expected WxH, got '%s'", v);
-    memcpy(wbuf, v, len);
-    wbuf[len] = '\0';
-    if (pn_cli_int("--resolution width", wbuf, 1, PN_MAX_FILM_DIM, w, err)) return -1;
-    if (pn_cli_int("--resolution height", x + 1, 1, PN_MAX_FILM_DIM, h, err)) return -1;
-    if ((uint64_t)*w * (uint64_t)*h > PN_MAX_FILM_PIXELS)
-        return pn_error_set(err, PN_EXIT_BAD_INPUT, "--resolution: %dx%d exceeds %u pixels", *w, *h, PN_MAX_FILM_PIXELS);
-    return 0;
 }
 
 static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
@@ -132,7 +127,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
             break;
         }
         case OPT_SEED: rc = pn_cli_u64("--seed", v, &a->seed, err); a->seed_given = true; break;
-        case OPT_RES: rc = parse_resolution(v, &a->width, &a->height, err); break;
+        case OPT_RES: rc = pn_cli_resolution("--resolution", v, &a->width, &a->height, err); break;
         case OPT_DISK: rc = pn_disk_warp_parse(v, &a->disk_warp) ? bad_choice(err, "--disk-warp", v, "polar|concentric|rejection|naive") : 0; break;
         case OPT_TRI: rc = pn_triangle_warp_parse(v, &a->tri_warp) ? bad_choice(err, "--triangle-warp", v, "conditional|heitz|naive") : 0; break;
         case OPT_THREADS: rc = pn_cli_int("--threads", v, 1, 1024, &a->threads, err); break;
@@ -141,6 +136,8 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_JSON: a->json = v; break;
         case OPT_QUIET: a->quiet = true; break;
         case OPT_PROBES: a->probes = v; break;
+        case OPT_MAXMEM: rc = pn_cli_size("--max-memory", v, &a->max_memory, err); a->max_memory_given = true; break;
+        case OPT_PARTIAL: a->partial = true; break;
         case OPT_VIS: rc = pn_visibility_parse(v, &a->visibility) ? bad_choice(err, "--visibility", v, "auto|brute-force|bvh|embree") : 0; break;
         case 'h': fputs(usage, stdout); exit(0);
         case ':': return pn_error_set(err, PN_EXIT_BAD_INPUT, "option %s needs a value", argv[optind - 1]);
@@ -153,6 +150,9 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
     if (optind < argc) return pn_error_set(err, PN_EXIT_BAD_INPUT, "unexpected argument '%s'", argv[optind]);
     if (!a->out) return pn_error_set(err, PN_EXIT_BAD_INPUT, "missing -o OUT (.exr for images, .csv with --probes)");
     if (a->probes && a->png) return pn_error_set(err, PN_EXIT_BAD_INPUT, "--png makes no sense with --probes");
+    if (a->probes && a->partial)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "--partial-on-interrupt is for images, not --probes");
+    if (!a->max_memory_given) a->max_memory = pn_cli_default_max_memory();
     return 0;
 }
 
@@ -168,6 +168,23 @@ static void apply_overrides(const render_args *a, pn_scene *sc) {
     if (a->fixed >= 0) s->fixed_pattern = a->fixed == 1;
     if (a->seed_given) s->seed = a->seed;
     if (a->width > 0) sc->film.width = a->width, sc->film.height = a->height;
+}
+
+/* The up-front memory estimate (--max-memory): the world's part from render.c, then ours. */
+#define MEM_PER_THREAD ((uint64_t)1 << 20) /* stack pages touched, sample blocks, malloc arena */
+
+static void render_memory(const pn_scene *sc, const render_args *a, size_t nprobes, int threads,
+                          pn_mem_estimate *m) {
+    memset(m, 0, sizeof *m);
+    pn_render_memory_world(sc, a->visibility, m);
+    if (a->probes) {
+        pn_mem_add(m, "probes", nprobes * (sizeof(pn_probe) + 6 * sizeof(double)));
+    } else {
+        uint64_t px = (uint64_t)sc->film.width * (uint64_t)sc->film.height;
+        pn_mem_add(m, "image planes", px * 6 * sizeof(float)); /* RGB + variance */
+        if (a->png) pn_mem_add(m, "PNG preview", px * 3);
+    }
+    pn_mem_add(m, "threads", (uint64_t)threads * MEM_PER_THREAD);
 }
 
 static json_t *options_json(const pn_scene *sc, const render_args *a) {
@@ -267,6 +284,69 @@ static char *command_line(int argc, char **argv) {
     return s;
 }
 
+/* ---- --partial-on-interrupt ------------------------------------------------------------------
+ * The first SIGINT/SIGTERM asks the render to stop (no new tile; tiles in progress finish), and
+ * the command then writes what it has, marked partial. A second signal gives up at once: temp
+ * files removed, no output, exit 130, as without the flag. Everything here is
+ * async-signal-safe: an atomic store, unlink(2), write(2), _exit(2). */
+static volatile sig_atomic_t interrupted_by;
+
+static void say(const char *s) {
+    size_t n = strlen(s);
+    while (n > 0) {
+        ssize_t w = write(STDERR_FILENO, s, n);
+        if (w <= 0) return;
+        s += w, n -= (size_t)w;
+    }
+}
+
+static void on_interrupt(int sig) {
+    if (interrupted_by) {
+        pn_atomic_unlink_all_live();
+        say("penumbra render: second signal: stopped at once, incomplete output files removed\n");
+        _exit(PN_EXIT_INTERRUPTED);
+    }
+    interrupted_by = sig;
+    pn_render_request_stop();
+}
+
+static void install_partial_handler(void) {
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_interrupt;
+    sigemptyset(&sa.sa_mask);
+    sigaddset(&sa.sa_mask, SIGINT);
+    sigaddset(&sa.sa_mask, SIGTERM);
+    sa.sa_flags = SA_RESTART;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+static const char *signal_name(int sig) { return sig == SIGTERM ? "SIGTERM" : "SIGINT"; }
+
+/* One line on stderr for a render with NaN/Inf values (never for a valid scene: a bug). */
+static void report_non_finite(const pn_render_stats *st, int width, bool probes) {
+    if (st->non_finite_pixels == 0 && st->non_finite_samples == 0) return;
+    long long f = (long long)st->first_non_finite;
+    if (probes)
+        fprintf(stderr, "penumbra render: WARNING: %llu non-finite (NaN/Inf) probe estimates (first: probe %lld)%s\n",
+                (unsigned long long)st->non_finite_pixels, f, st->planted_non_finite ? " [planted]" : "");
+    else
+        fprintf(stderr,
+                "penumbra render: WARNING: %llu non-finite (NaN/Inf) samples, %llu non-finite pixels (first at "
+                "pixel (%lld, %lld))%s\n",
+                (unsigned long long)st->non_finite_samples, (unsigned long long)st->non_finite_pixels,
+                f < 0 ? -1 : f % width, f < 0 ? -1 : f / width, st->planted_non_finite ? " [planted]" : "");
+}
+
+static json_t *work_json(const pn_render_stats *st, bool partial) {
+    return json_pack("{s:b, s:I, s:I, s:I, s:I, s:I, s:I}", "partial", partial, "tiles_done",
+                     (json_int_t)st->items_done, "tiles_total", (json_int_t)st->items_total, "pixels_done",
+                     (json_int_t)st->pixels_done, "pixels_total", (json_int_t)st->pixels_total,
+                     "non_finite_samples", (json_int_t)st->non_finite_samples, "non_finite_pixels",
+                     (json_int_t)st->non_finite_pixels);
+}
+
 int pn_cmd_render(int argc, char **argv, pn_error *err) {
     render_args a;
     char *cmd = command_line(argc, argv); /* before getopt permutes argv */
@@ -291,6 +371,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     char *json_path = a.json ? strdup(a.json) : pn_cli_replace_ext(a.out, ".json");
     json_t *meta = NULL;
     int rc = -1;
+    bool partial = false;
     pn_render_stats st;
     outputs out;
     memset(&out, 0, sizeof out);
@@ -299,10 +380,14 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         goto done;
     }
     if (a.probes && pn_probes_load(a.probes, &probes, &nprobes, err)) goto done;
+    pn_mem_estimate mem;
+    render_memory(&sc, &a, nprobes, threads, &mem);
+    if (pn_mem_check(&mem, a.max_memory, a.max_memory_given, err)) goto done;
     if (pn_world_build_ex(&sc, a.visibility, &world, err)) goto done;
     if (pn_integrator_init(&it, &sc, world, &sc.render, a.disk_warp, a.tri_warp, err)) goto done;
     it_ok = true;
-    pn_atomic_install_signal_cleanup();
+    if (a.partial) install_partial_handler();
+    else pn_atomic_install_signal_cleanup();
     const char *paths[OUT_COUNT] = {a.out, a.png, json_path};
     if (outputs_begin(&out, paths, err)) goto done;
     if (it.bias.text && !a.quiet)
@@ -321,26 +406,50 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         if (pn_render_probes(&it, probes, nprobes, threads, a.quiet, E, se, &st, err)) goto done;
         if (write_probes_csv(&out.f[OUT_MAIN], probes, nprobes, E, se, err)) goto done;
         json_object_set_new(meta, "probes", json_pack("{s:s, s:I}", "file", a.probes, "count", (json_int_t)nprobes));
-        json_object_update(meta, stats_json(&st, threads));
+        json_object_update_new(meta, stats_json(&st, threads));
+        json_object_set_new(meta, "non_finite_samples", json_integer((json_int_t)st.non_finite_samples));
+        json_object_set_new(meta, "non_finite_probes", json_integer((json_int_t)st.non_finite_pixels));
+        report_non_finite(&st, 0, true);
     } else {
         if (pn_render_image(&it, threads, a.quiet, &img, &st, err)) goto done;
-        char seed[32];
+        partial = st.items_done < st.items_total;
+        char seed[32], done_text[64];
         snprintf(seed, sizeof seed, "%llu", (unsigned long long)sc.render.seed);
+        snprintf(done_text, sizeof done_text, "%llu of %llu tiles", (unsigned long long)st.items_done,
+                 (unsigned long long)st.items_total);
+        /* A partial image says so in its header (penumbra compare refuses it) and its unrendered
+         * pixels have variance +inf (render.h), which compare refuses too. */
         pn_exr_attr attrs[] = {{"penumbra:scene_hash", sc.hash}, {"penumbra:command", cmd}, {"penumbra:seed", seed},
-                               {"penumbra:variance", "variance of the pixel mean, estimator in the .json"}};
-        if (pn_exr_write_to(&out.f[OUT_MAIN], &img, attrs, sizeof attrs / sizeof attrs[0], PN_EXR_DEFAULT_COMPRESSION, err))
-            goto done;
+                               {"penumbra:variance", "variance of the pixel mean, estimator in the .json"},
+                               {"penumbra:partial", done_text}};
+        size_t nattrs = sizeof attrs / sizeof attrs[0] - (partial ? 0 : 1);
+        if (pn_exr_write_to(&out.f[OUT_MAIN], &img, attrs, nattrs, PN_EXR_DEFAULT_COMPRESSION, err)) goto done;
         if (a.png && pn_png_write_preview_to(&out.f[OUT_PNG], &img, a.exposure, err)) goto done;
         json_t *stats = stats_json(&st, threads);
-        double relvar = mean_relative_variance(&img);
-        json_object_set_new(stats, "mean_relative_variance", json_real(relvar));
+        double relvar = partial ? NAN : mean_relative_variance(&img);
+        bool ok = isfinite(relvar) && st.non_finite_pixels == 0;
+        json_object_set_new(stats, "mean_relative_variance", ok ? json_real(relvar) : json_null());
         json_object_set_new(stats, "efficiency",
-                            relvar > 0 && st.wall_s > 0 ? json_real(1.0 / (relvar * st.wall_s)) : json_null());
-        json_object_update(meta, stats);
-        json_decref(stats);
+                            ok && relvar > 0 && st.wall_s > 0 ? json_real(1.0 / (relvar * st.wall_s)) : json_null());
+        json_object_update_new(meta, stats);
+        json_object_update_new(meta, work_json(&st, partial));
         json_object_set_new(meta, "outputs", json_pack("{s:s, s:s?}", "exr", a.out, "png", a.png));
+        report_non_finite(&st, img.width, false);
     }
     if (write_json(&out.f[OUT_JSON], meta, err) || outputs_commit(&out, err)) goto done;
+    if (interrupted_by) {
+        /* Only with --partial-on-interrupt: otherwise the signal ended the process already. */
+        if (partial)
+            pn_error_set(err, PN_EXIT_INTERRUPTED, "interrupted (%s): wrote a PARTIAL image %s (%llu of %llu tiles, "
+                         "%llu of %llu pixels; marked penumbra:partial, not comparable)",
+                         signal_name(interrupted_by), a.out, (unsigned long long)st.items_done,
+                         (unsigned long long)st.items_total, (unsigned long long)st.pixels_done,
+                         (unsigned long long)st.pixels_total);
+        else
+            pn_error_set(err, PN_EXIT_INTERRUPTED, "interrupted (%s) after the last tile: %s is complete",
+                         signal_name(interrupted_by), a.out);
+        goto done;
+    }
     if (!a.quiet)
         fprintf(stderr, "penumbra render: %s (%.3f s, %.1f M shadow rays/s)\n", a.out, st.wall_s,
                 st.wall_s > 0 ? 1e-6 * (double)st.shadow_rays / st.wall_s : 0.0);

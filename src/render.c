@@ -1,18 +1,29 @@
 #define _GNU_SOURCE
 #include "render.h"
 
+#include <assert.h>
+#include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
+#include "bvh.h"
 #include "camera.h"
+#include "cli.h"
 #include "progress.h"
 #include "rng.h"
 
-#define TILE 16
-#define PROBE_BLOCK 64
+#define TILE PN_RENDER_TILE
+#define PROBE_BLOCK PN_RENDER_PROBE_BLOCK
+
+/* Set by pn_render_request_stop (from a signal handler): lock-free, hence async-signal-safe. */
+_Static_assert(ATOMIC_BOOL_LOCK_FREE == 2, "the stop request needs a lock-free atomic_bool");
+static atomic_bool stop_flag;
+
+void pn_render_request_stop(void) { atomic_store(&stop_flag, true); }
 
 static double now(clockid_t id) {
     struct timespec ts;
@@ -32,8 +43,40 @@ typedef struct job {
     size_t nitems, tiles_x;
     atomic_size_t next;
     atomic_uint_fast64_t eye_rays, shadow_rays, fallbacks;
+    atomic_uint_fast64_t bad_samples, bad_pixels;
+    atomic_int_fast64_t first_bad;
+    int64_t plant;        /* pixel (probe) that gets a planted NaN sample, or -1 */
+    unsigned char *done;  /* done[item] = 1 once the item is finished (each written by one thread) */
     pn_progress progress;
 } job;
+
+/* What one tile (probe block) adds to the job's counters. */
+typedef struct tile_counts {
+    uint64_t eye;
+    pn_sample_counts cnt;
+    uint64_t bad_samples, bad_pixels;
+    int64_t first_bad;
+} tile_counts;
+
+static bool finite3(const double v[3]) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
+
+static void note_bad_pixel(tile_counts *tc, int64_t pixel) {
+    ++tc->bad_pixels;
+    if (tc->first_bad < 0 || pixel < tc->first_bad) tc->first_bad = pixel;
+}
+
+static void job_add_counts(job *jb, const tile_counts *tc) {
+    atomic_fetch_add(&jb->eye_rays, tc->eye);
+    atomic_fetch_add(&jb->shadow_rays, tc->cnt.rays);
+    atomic_fetch_add(&jb->fallbacks, tc->cnt.fallbacks);
+    if (tc->bad_pixels == 0 && tc->bad_samples == 0) return;
+    atomic_fetch_add(&jb->bad_samples, tc->bad_samples);
+    atomic_fetch_add(&jb->bad_pixels, tc->bad_pixels);
+    /* The smallest index wins, so the reported pixel does not depend on the thread count. */
+    int_fast64_t cur = atomic_load(&jb->first_bad);
+    while ((cur < 0 || tc->first_bad < cur) && !atomic_compare_exchange_weak(&jb->first_bad, &cur, tc->first_bad)) {
+    }
+}
 
 static inline uint64_t stream_key(const pn_render_settings *s, uint64_t pixel, int eye, int purpose) {
     return pn_rng_key(s->seed, s->fixed_pattern ? PN_FIXED_PIXEL : pixel, ((uint64_t)eye << 2) | (uint64_t)purpose);
@@ -48,7 +91,7 @@ static void shade(const pn_integrator *it, uint64_t pixel, int e, pn_vec3 x, pn_
     pn_integrator_sample(it, x, n, self, &g, stream_key(s, pixel, e, PN_STREAM_SELECT), scale, acc, cnt);
 }
 
-static void render_pixel(job *jb, int i, int j, uint64_t *eye_rays, pn_sample_counts *cnt) {
+static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
     const pn_integrator *it = jb->it;
     const pn_render_settings *s = &it->s;
     const pn_scene *scene = it->scene;
@@ -67,7 +110,7 @@ static void render_pixel(job *jb, int i, int j, uint64_t *eye_rays, pn_sample_co
         }
         pn_vec3 org, dir;
         pn_camera_ray(&jb->cam, px, py, &org, &dir);
-        ++*eye_rays;
+        ++tc->eye;
         pn_accum3 eye;
         pn_accum3_reset(&eye);
         pn_hit h;
@@ -87,10 +130,12 @@ static void render_pixel(job *jb, int i, int j, uint64_t *eye_rays, pn_sample_co
                 const double *rho = scene->materials[scene->shapes[p->shape].material].albedo;
                 double scale[3] = {rho[0] * PN_INV_PI, rho[1] * PN_INV_PI, rho[2] * PN_INV_PI};
                 pn_vec3 n = cos_v >= 0.0 ? h.n : pn_neg(h.n); /* the side the camera sees */
-                shade(it, pixel, e, h.p, n, h.prim, scale, &eye, cnt);
+                shade(it, pixel, e, h.p, n, h.prim, scale, &eye, &tc->cnt);
             }
         }
+        if (jb->plant == (int64_t)pixel && e == 0) pn_accum3_add(&eye, (const double[3]){NAN, 0.0, 0.0});
         double y[3] = {pn_accum3_mean(&eye, 0), pn_accum3_mean(&eye, 1), pn_accum3_mean(&eye, 2)};
+        if (!finite3(y)) ++tc->bad_samples;
         pn_accum3_add(&replicas, y);
         if (!jittered || s->spp == 1) {
             /* Merge the eye ray's samples into the pooled sums (same shift K for all: use the
@@ -108,23 +153,27 @@ static void render_pixel(job *jb, int i, int j, uint64_t *eye_rays, pn_sample_co
     size_t o = 3 * (size_t)pixel;
     bool between = jittered && s->spp >= 2;
     const pn_accum3 *vs = between ? &replicas : &pooled;
+    bool finite = true;
     for (int c = 0; c < 3; ++c) {
         jb->img->rgb[o + c] = (float)pn_accum3_mean(&replicas, c);
         jb->img->var[o + c] = (float)(pn_accum3_variance(vs, c) / (double)vs->n);
+        finite = finite && isfinite(jb->img->rgb[o + c]) && isfinite(jb->img->var[o + c]);
     }
+    if (!finite) note_bad_pixel(tc, (int64_t)pixel);
+    /* A valid scene never gives NaN/Inf (the loader's checks, the fuzzer's tiny renders): one
+     * here is a bug in the estimators, to be caught in debug builds. */
+    assert(finite || jb->plant >= 0);
 }
 
 static void run_tile(job *jb, size_t t) {
     int tx = (int)(t % jb->tiles_x), ty = (int)(t / jb->tiles_x);
     int x1 = (tx + 1) * TILE < jb->cam.width ? (tx + 1) * TILE : jb->cam.width;
     int y1 = (ty + 1) * TILE < jb->cam.height ? (ty + 1) * TILE : jb->cam.height;
-    uint64_t eye = 0;
-    pn_sample_counts cnt = {0, 0};
+    tile_counts tc = {0, {0, 0}, 0, 0, -1};
     for (int j = ty * TILE; j < y1; ++j)
-        for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, &eye, &cnt);
-    atomic_fetch_add(&jb->eye_rays, eye);
-    atomic_fetch_add(&jb->shadow_rays, cnt.rays);
-    atomic_fetch_add(&jb->fallbacks, cnt.fallbacks);
+        for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, &tc);
+    job_add_counts(jb, &tc);
+    jb->done[t] = 1;
     pn_progress_add(&jb->progress, (uint64_t)(x1 - tx * TILE) * (uint64_t)(y1 - ty * TILE));
 }
 
@@ -133,28 +182,39 @@ static void run_probe_block(job *jb, size_t b) {
     const pn_render_settings *s = &it->s;
     size_t end = (b + 1) * PROBE_BLOCK < jb->nprobes ? (b + 1) * PROBE_BLOCK : jb->nprobes;
     const double one[3] = {1.0, 1.0, 1.0};
-    pn_sample_counts cnt = {0, 0};
+    tile_counts tc = {0, {0, 0}, 0, 0, -1};
     for (size_t i = b * PROBE_BLOCK; i < end; ++i) {
         pn_accum3 acc;
         pn_accum3_reset(&acc);
-        for (int e = 0; e < s->spp; ++e) shade(it, i, e, jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &cnt);
+        for (int e = 0; e < s->spp; ++e) shade(it, i, e, jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &tc.cnt);
+        if (jb->plant == (int64_t)i) pn_accum3_add(&acc, (const double[3]){NAN, 0.0, 0.0});
         for (int c = 0; c < 3; ++c) {
             jb->E[i][c] = pn_accum3_mean(&acc, c);
             jb->se[i][c] = sqrt(pn_accum3_variance(&acc, c) / (double)acc.n);
         }
+        /* The spp rounds share one accumulator (splitting it would change the bits), so for
+         * probes a "sample" is the probe's whole estimate. */
+        if (!finite3(jb->E[i]) || !finite3(jb->se[i])) ++tc.bad_samples, note_bad_pixel(&tc, (int64_t)i);
+        assert((finite3(jb->E[i]) && finite3(jb->se[i])) || jb->plant >= 0);
     }
-    atomic_fetch_add(&jb->shadow_rays, cnt.rays);
-    atomic_fetch_add(&jb->fallbacks, cnt.fallbacks);
+    job_add_counts(jb, &tc);
+    jb->done[b] = 1;
     pn_progress_add(&jb->progress, end - b * PROBE_BLOCK);
+}
+
+/* Claims and runs the next item; false when none is left or a stop was requested. */
+static bool run_next(job *jb) {
+    if (atomic_load(&stop_flag)) return false;
+    size_t t = atomic_fetch_add(&jb->next, 1);
+    if (t >= jb->nitems) return false;
+    if (jb->img) run_tile(jb, t);
+    else run_probe_block(jb, t);
+    return true;
 }
 
 static void *worker(void *arg) {
     job *jb = arg;
-    for (;;) {
-        size_t t = atomic_fetch_add(&jb->next, 1);
-        if (t >= jb->nitems) break;
-        if (jb->img) run_tile(jb, t);
-        else run_probe_block(jb, t);
+    while (run_next(jb)) {
     }
     return NULL;
 }
@@ -170,13 +230,7 @@ static int run(job *jb, int threads, pn_render_stats *st, pn_error *err) {
         if (pthread_create(&tids[started], NULL, worker, jb) != 0) break;
     if (jb->progress.enabled) {
         /* The calling thread draws the bar and works between draws. */
-        for (;;) {
-            size_t t = atomic_fetch_add(&jb->next, 1);
-            if (t >= jb->nitems) break;
-            if (jb->img) run_tile(jb, t);
-            else run_probe_block(jb, t);
-            pn_progress_draw(&jb->progress);
-        }
+        while (run_next(jb)) pn_progress_draw(&jb->progress);
     } else {
         worker(jb);
     }
@@ -188,6 +242,34 @@ static int run(job *jb, int threads, pn_render_stats *st, pn_error *err) {
     st->eye_rays = atomic_load(&jb->eye_rays);
     st->shadow_rays = atomic_load(&jb->shadow_rays);
     st->fallbacks = atomic_load(&jb->fallbacks);
+    st->non_finite_samples = atomic_load(&jb->bad_samples);
+    st->non_finite_pixels = atomic_load(&jb->bad_pixels);
+    st->first_non_finite = atomic_load(&jb->first_bad);
+    st->planted_non_finite = jb->plant >= 0;
+    st->stop_requested = atomic_load(&stop_flag);
+    st->items_total = jb->nitems;
+    st->items_done = 0;
+    for (size_t t = 0; t < jb->nitems; ++t) st->items_done += jb->done[t];
+    return 0;
+}
+
+/* PENUMBRA_PLANT_NONFINITE=X,Y (render.h): the pixel index, -1 when unset. */
+static int planted_pixel(int width, int height, int64_t *out, pn_error *err) {
+    *out = -1;
+    const char *v = getenv("PENUMBRA_PLANT_NONFINITE");
+    if (!v || !*v) return 0;
+    const char *comma = strchr(v, ',');
+    char xs[32];
+    int x, y;
+    pn_error e = {0};
+    if (!comma || (size_t)(comma - v) >= sizeof xs)
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "PENUMBRA_PLANT_NONFINITE: expected X,Y, got '%s'", v);
+    memcpy(xs, v, (size_t)(comma - v));
+    xs[comma - v] = '\0';
+    if (pn_cli_int("PENUMBRA_PLANT_NONFINITE x", xs, 0, width - 1, &x, &e) ||
+        pn_cli_int("PENUMBRA_PLANT_NONFINITE y", comma + 1, 0, height - 1, &y, &e))
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s", e.msg);
+    *out = (int64_t)y * width + x;
     return 0;
 }
 
@@ -199,12 +281,18 @@ static void job_init(job *jb, const pn_integrator *it, size_t nitems, uint64_t u
     atomic_init(&jb->eye_rays, 0);
     atomic_init(&jb->shadow_rays, 0);
     atomic_init(&jb->fallbacks, 0);
+    atomic_init(&jb->bad_samples, 0);
+    atomic_init(&jb->bad_pixels, 0);
+    atomic_init(&jb->first_bad, -1);
+    jb->plant = -1;
     pn_progress_init(&jb->progress, label, units, quiet);
 }
 
 int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *out, pn_render_stats *st,
                     pn_error *err) {
     const pn_scene *scene = it->scene;
+    int64_t plant;
+    if (planted_pixel(scene->film.width, scene->film.height, &plant, err)) return -1;
     if (pn_image_alloc(out, scene->film.width, scene->film.height, true, err)) return -1;
     job jb;
     size_t tiles_x = (size_t)(scene->film.width + TILE - 1) / TILE;
@@ -212,26 +300,94 @@ int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *
     job_init(&jb, it, tiles_x * tiles_y, (uint64_t)scene->film.width * (uint64_t)scene->film.height, "render", quiet);
     jb.tiles_x = tiles_x;
     jb.img = out;
+    jb.plant = plant;
+    if (!(jb.done = calloc(jb.nitems, 1))) {
+        pn_image_free(out);
+        return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu tiles", jb.nitems);
+    }
     pn_camera_frame_init(&jb.cam, &scene->camera, &scene->film);
     const pn_render_settings *s = &it->s;
     st->variance_estimator = s->pixel_sampling == PN_PIXEL_CENTER ? "pooled"
                              : s->spp >= 2                         ? "between-eye-rays"
                                                                    : "shadow-only";
     if (run(&jb, threads, st, err)) {
+        free(jb.done);
         pn_image_free(out);
         return -1;
     }
+    /* Tiles never started (a stop was requested): value 0, variance +inf = "no information". */
+    st->pixels_total = (uint64_t)out->width * (uint64_t)out->height;
+    st->pixels_done = 0;
+    for (size_t t = 0; t < jb.nitems; ++t) {
+        int tx = (int)(t % tiles_x), ty = (int)(t / tiles_x);
+        int x1 = (tx + 1) * TILE < out->width ? (tx + 1) * TILE : out->width;
+        int y1 = (ty + 1) * TILE < out->height ? (ty + 1) * TILE : out->height;
+        if (jb.done[t]) {
+            st->pixels_done += (uint64_t)(x1 - tx * TILE) * (uint64_t)(y1 - ty * TILE);
+            continue;
+        }
+        for (int j = ty * TILE; j < y1; ++j)
+            for (int i = tx * TILE; i < x1; ++i)
+                for (int c = 0; c < 3; ++c) out->var[3 * ((size_t)j * (size_t)out->width + (size_t)i) + c] = INFINITY;
+    }
+    free(jb.done);
     return 0;
 }
 
 int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, int threads, bool quiet,
                      double (*E)[3], double (*se)[3], pn_render_stats *st, pn_error *err) {
+    int64_t plant;
+    if (planted_pixel(n > 0 ? (int)(n < PN_MAX_PROBES ? n : PN_MAX_PROBES) : 1, 1, &plant, err)) return -1;
     job jb;
     job_init(&jb, it, (n + PROBE_BLOCK - 1) / PROBE_BLOCK, n, "probes", quiet);
     jb.probes = probes;
     jb.nprobes = n;
     jb.E = E;
     jb.se = se;
+    jb.plant = plant;
     st->variance_estimator = "pooled";
-    return run(&jb, threads, st, err);
+    if (!(jb.done = calloc(jb.nitems ? jb.nitems : 1, 1)))
+        return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu probe blocks", jb.nitems);
+    int rc = run(&jb, threads, st, err);
+    st->pixels_total = n;
+    st->pixels_done = 0;
+    for (size_t b = 0; b < jb.nitems; ++b)
+        if (jb.done[b]) st->pixels_done += ((b + 1) * PROBE_BLOCK < n ? (b + 1) * PROBE_BLOCK : n) - b * PROBE_BLOCK;
+    free(jb.done);
+    return rc;
+}
+
+/* ---- memory estimate ------------------------------------------------------------------------- */
+#define MEM_EMBREE_PER_PRIM ((uint64_t)160) /* Embree 3 BVH4 + float vertex/index copies, per prim */
+#define MEM_BRUTE_FORCE_MAX 8               /* world.c: up to 8 primitives need no BVH */
+
+uint64_t pn_render_scene_prims(const pn_scene *sc, uint64_t *mesh_bytes) {
+    uint64_t n = 0, bytes = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+        size_t count = pass ? sc->nlights : sc->nshapes;
+        for (size_t i = 0; i < count; ++i) {
+            const pn_geometry *g = pass ? &sc->lights[i].geom : &sc->shapes[i].geom;
+            if (g->type != PN_SHAPE_MESH) {
+                ++n;
+                continue;
+            }
+            n += g->u.mesh.ntriangles;
+            bytes += (uint64_t)g->u.mesh.npositions * sizeof(pn_vec3) +
+                     (uint64_t)g->u.mesh.ntriangles * sizeof *g->u.mesh.indices;
+        }
+    }
+    if (mesh_bytes) *mesh_bytes = bytes;
+    return n;
+}
+
+void pn_render_memory_world(const pn_scene *sc, pn_visibility vis, pn_mem_estimate *m) {
+    uint64_t mesh_bytes, n = pn_render_scene_prims(sc, &mesh_bytes);
+    pn_mem_add(m, "scene", mesh_bytes + sc->nshapes * sizeof(pn_shape) + sc->nlights * sizeof(pn_light));
+    bool bvh = n > MEM_BRUTE_FORCE_MAX && vis != PN_VIS_BRUTE_FORCE && vis != PN_VIS_EMBREE;
+    /* the prims, their bounds while the BVH is built, and the leaf-ordered copy it traverses */
+    pn_mem_add(m, "primitives", n * (sizeof(pn_prim) + 2 * sizeof(pn_vec3) + (bvh ? sizeof(pn_prim) : 0)));
+    if (bvh) pn_mem_add(m, "BVH", 2 * n * sizeof(pn_bvh_node) + n * (sizeof(pn_vec3) + sizeof(uint32_t)));
+    /* auto may pick Embree for a large scene: counted as well (an upper bound) */
+    if (vis == PN_VIS_EMBREE || (vis == PN_VIS_AUTO && n > MEM_BRUTE_FORCE_MAX))
+        pn_mem_add(m, "Embree", n * MEM_EMBREE_PER_PRIM);
 }

@@ -19,6 +19,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "cli.h"
 #include "image.h"
 #include "integrator.h"
 #include "probes.h"
@@ -28,7 +29,35 @@ typedef struct pn_render_stats {
     uint64_t eye_rays, shadow_rays;
     uint64_t fallbacks; /* solid-angle samples drawn by the area fallback */
     const char *variance_estimator; /* "pooled", "between-eye-rays" or "shadow-only" */
+    /* Non-finite values (a valid scene must have none; assert()ed in builds without NDEBUG,
+     * counted and reported in every build). A sample here is one eye ray's estimate, the mean
+     * of its shadow samples (probes: one spp round): a NaN or Inf shadow sample makes it
+     * non-finite, so non_finite_samples counts the poisoned eye rays (a lower bound on the
+     * poisoned shadow samples, which are not counted one by one). */
+    uint64_t non_finite_samples;
+    uint64_t non_finite_pixels; /* pixels (probes) with a NaN/Inf value or variance, any channel */
+    int64_t first_non_finite;   /* the first of them (y * width + x; probes: index), or -1 */
+    bool planted_non_finite;    /* PENUMBRA_PLANT_NONFINITE was active (tests) */
+    /* Work done: tiles (probes: blocks of PN_RENDER_PROBE_BLOCK) finished of the total. Smaller
+     * than the total only after pn_render_request_stop(). */
+    uint64_t items_done, items_total;
+    uint64_t pixels_done, pixels_total; /* pixels (probes) inside the finished items */
+    bool stop_requested;                /* pn_render_request_stop() was called during the run */
 } pn_render_stats;
+
+#define PN_RENDER_TILE 16
+#define PN_RENDER_PROBE_BLOCK 64
+
+/* Test hook (like PENUMBRA_PLANT_BIAS): PENUMBRA_PLANT_NONFINITE=X,Y adds one NaN sample to
+ * pixel (X, Y) of every image render (probes: X = the probe index, Y = 0), so the tests can see
+ * the count reported. A malformed value is a bad-input error of pn_render_image. */
+
+/* Asks every render of this process to stop: no new tile (probe block) is started, the tiles
+ * in progress are finished, and pn_render_image returns normally with items_done < items_total
+ * when some were never started. The pixels of unstarted tiles are 0 with variance +inf (no
+ * information; never NaN). Async-signal-safe (a lock-free atomic store): meant for a SIGINT
+ * handler. It stays set for the life of the process. */
+void pn_render_request_stop(void);
 
 int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *out, pn_render_stats *st,
                     pn_error *err);
@@ -36,5 +65,14 @@ int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *
 /* E[i] and its standard error se[i] (RGB) at each probe, with spp x shadow_rays samples. */
 int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, int threads, bool quiet,
                      double (*E)[3], double (*se)[3], pn_render_stats *st, pn_error *err);
+
+/* Memory estimate (--max-memory, docs/hardening.md): adds what loading and flattening the scene
+ * takes - "scene" (mesh arrays), "primitives", "BVH" (2 nodes per primitive while building, as
+ * bvh.c allocates) and "Embree" (an allowance of 160 bytes per primitive; with vis AUTO counted
+ * besides the BVH, an upper bound) - to m. The commands add their own outputs and workers. */
+void pn_render_memory_world(const pn_scene *sc, pn_visibility vis, pn_mem_estimate *m);
+/* Primitives the world will hold (a mesh: one per triangle); *mesh_bytes (may be NULL): the
+ * bytes of the scene's mesh arrays. */
+uint64_t pn_render_scene_prims(const pn_scene *sc, uint64_t *mesh_bytes);
 
 #endif

@@ -26,7 +26,8 @@ function(pn_fuzz_target exe target)
     add_executable(${exe} ${PN_FUZZ_DIR}/fuzz_oiio.cpp ${PROJECT_SOURCE_DIR}/tools/compare/image_io.cpp ${ARGN})
     set_target_properties(${exe} PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tools/compare)
-    target_link_libraries(${exe} PRIVATE PkgConfig::PN_FUZZ_OIIO)
+    # penumbra_core for OpenEXRCore (image_io.cpp pre-checks EXR headers with it)
+    target_link_libraries(${exe} PRIVATE PkgConfig::PN_FUZZ_OIIO penumbra_core)
   else()
     add_executable(${exe} ${PN_FUZZ_DIR}/fuzz_${target}.c ${ARGN})
     target_link_libraries(${exe} PRIVATE penumbra_core)
@@ -62,13 +63,13 @@ endif()
 
 # Fuzzing runs, through tools/fuzz.sh in a clang build of its own under this build directory
 # (built on the first run; exit 77 = skipped when clang/libFuzzer is missing).
-#   fuzz_short: 20 s per target in the default suite, for scene, probes and exr (60 s of fuzzing
-#               plus the first build of the fuzz tree). oiio is left out until the comparison
-#               tool refuses hostile EXR headers quickly (docs/hardening.md, Known problems).
+#   fuzz_short: 20 s per target in the default suite, all four (80 s of fuzzing plus the first
+#               build of the fuzz tree). oiio joined once the comparison tool pre-checked EXR
+#               headers with OpenEXRCore (tests/fuzz/regressions/oiio/ were 13-50 s stalls).
 #   fuzz_long:  10 million executions per target, all four (label fuzz-long, not in `make check`).
 if(NOT PENUMBRA_FUZZ)
   set(PN_FUZZ_SH ${PROJECT_SOURCE_DIR}/tools/fuzz.sh --build-dir ${PROJECT_BINARY_DIR}/fuzz-build)
-  add_test(NAME fuzz_short COMMAND bash ${PN_FUZZ_SH} --seed 1 --targets "scene probes exr" 20)
+  add_test(NAME fuzz_short COMMAND bash ${PN_FUZZ_SH} --seed 1 --targets "scene probes exr oiio" 20)
   set_tests_properties(fuzz_short PROPERTIES LABELS "fuzz" TIMEOUT 900 SKIP_RETURN_CODE 77)
   add_test(NAME fuzz_long COMMAND bash ${PN_FUZZ_SH} --runs 10000000 7200)
   set_tests_properties(fuzz_long PROPERTIES LABELS "fuzz-long" TIMEOUT 36000 SKIP_RETURN_CODE 77)

@@ -4,10 +4,13 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
+#include <openexr.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <utility>
 
 using namespace OIIO;
@@ -38,6 +41,61 @@ std::string join(const std::vector<std::string> &v)
 
 const std::string kVarPrefix = "variance.";
 
+// ---- EXR header pre-check ----------------------------------------------------------------
+// OpenEXR's C++ reader (under OpenImageIO) trusts the sizes in a header: a 440-byte file that
+// declares a 1.6 GB string attribute made it allocate 1.7 GB and spend 13-50 s before failing
+// (tests/fuzz/regressions/oiio/). OpenEXRCore checks every declared size against the file and
+// the limits below, so a file with the EXR magic is first parsed by it, header only, and
+// refused at once when it is malformed.
+constexpr int kMaxExrSide = 1 << 16; // per side; the value count is limited by kMaxValues
+thread_local std::string exr_message;
+
+void capture_exr_error(exr_const_context_t, exr_result_t code, const char *msg)
+{
+    if (exr_message.empty()) exr_message = msg ? msg : exr_get_default_error_message(code);
+}
+
+void precheck_exr_header(const std::string &path)
+{
+    unsigned char magic[4] = {0, 0, 0, 0};
+    {
+        std::ifstream f(path, std::ios::binary);
+        if (!f.read(reinterpret_cast<char *>(magic), 4)) return; // too short: OIIO says why
+    }
+    if (!(magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01)) return;
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = capture_exr_error;
+    init.max_image_width = kMaxExrSide;
+    init.max_image_height = kMaxExrSide;
+    init.max_tile_width = kMaxExrSide;
+    init.max_tile_height = kMaxExrSide;
+    exr_context_t ctx = nullptr;
+    exr_message.clear();
+    exr_result_t rv = exr_start_read(&ctx, path.c_str(), &init);
+    // exr_start_read skips a malformed attribute with a message but still succeeds: that
+    // attribute is exactly what the C++ reader would trust, so any message is a refusal.
+    if (rv == EXR_ERR_SUCCESS && exr_message.empty()) {
+        // The chunk offset table of every part (read and range-checked on first use).
+        int nparts = 0;
+        rv = exr_get_count(ctx, &nparts);
+        for (int p = 0; rv == EXR_ERR_SUCCESS && p < nparts; p++) {
+            exr_storage_t storage;
+            exr_attr_box2i_t dw;
+            exr_chunk_info_t ci;
+            if ((rv = exr_get_storage(ctx, p, &storage)) || (rv = exr_get_data_window(ctx, p, &dw))) break;
+            if (storage == EXR_STORAGE_SCANLINE)
+                rv = exr_read_scanline_chunk_info(ctx, p, dw.min.y, &ci);
+            else if (storage == EXR_STORAGE_TILED)
+                rv = exr_read_tile_chunk_info(ctx, p, 0, 0, 0, 0, &ci);
+            // deep parts: refused later with their own message
+        }
+    }
+    if (ctx) exr_finish(&ctx);
+    if (rv != EXR_ERR_SUCCESS || !exr_message.empty())
+        fail(path + ": cannot read: not a valid OpenEXR file: " +
+             one_line(exr_message.empty() ? exr_get_default_error_message(rv) : exr_message));
+}
+
 bool is_variance(const std::string &name) { return name.rfind(kVarPrefix, 0) == 0; }
 
 // Every channel of every subimage (EXR parts) that has the size of the first, as float.
@@ -53,6 +111,7 @@ Raw read_raw(const std::string &path)
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) fail(path + ": no such file");
     if (std::filesystem::is_directory(path, ec)) fail(path + ": is a directory, not an image");
+    precheck_exr_header(path);
     auto in = ImageInput::open(path);
     if (!in) fail(path + ": cannot read: " + one_line(OIIO::geterror()));
     Raw raw;
@@ -61,6 +120,12 @@ Raw read_raw(const std::string &path)
         const ImageSpec spec = in->spec();
         if (spec.deep) fail(path + ": deep images are not supported");
         if (spec.depth > 1) fail(path + ": volume images are not supported");
+        // penumbra render --partial-on-interrupt: the pixels of unrendered tiles are 0 with
+        // variance +inf. Such a file must never pass as a render (docs/hardening.md).
+        std::string partial = spec.get_string_attribute("penumbra:partial");
+        if (!partial.empty())
+            fail(path + ": a partial render (penumbra:partial = \"" + one_line(partial) +
+                 "\", written after an interrupt): refusing to compare it");
         if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
             fail(path + ": empty image");
         long long nval = (long long)spec.width * spec.height * spec.nchannels;

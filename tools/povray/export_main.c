@@ -57,7 +57,7 @@ static int parse_args(int argc, char **argv, export_args *a, pn_error *err) {
                 rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--form: unknown value '%s' (expected native|spotgrid)", v);
             break;
         case OPT_GRID: rc = pn_cli_int("--grid", v, 1, 2048, &grid, err); a->grid_given = true; break;
-        case OPT_RES: rc = pn_pov_parse_resolution(v, &a->opts.width, &a->opts.height, err); break;
+        case OPT_RES: rc = pn_cli_resolution("--resolution", v, &a->opts.width, &a->opts.height, err); break;
         case OPT_PLANT: rc = pn_pov_plant_parse(v, &plant, err); break;
         case OPT_QUIET: a->quiet = true; break;
         case 'h': fputs(usage, stdout); return 1;

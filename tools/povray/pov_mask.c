@@ -120,7 +120,7 @@ int main(int argc, char **argv) {
         int rc = 0;
         switch (c) {
         case 'o': out = optarg; break;
-        case OPT_RES: rc = pn_pov_parse_resolution(optarg, &W, &H, &err); break;
+        case OPT_RES: rc = pn_cli_resolution("--resolution", optarg, &W, &H, &err); break;
         case OPT_GRID: rc = pn_cli_int("--grid", optarg, 1, 1024, &grid, &err); break;
         case OPT_DILATE: rc = pn_cli_int("--dilate", optarg, 0, 64, &dil, &err); break;
         case OPT_EDGES: rc = pn_cli_int("--edges", optarg, 0, 64, &edges, &err); break;

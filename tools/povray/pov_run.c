@@ -94,7 +94,7 @@ static int parse_args(int argc, char **argv, run_args *a, pn_error *err) {
                 rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--form: unknown value '%s' (expected native|spotgrid)", v);
             break;
         case OPT_GRID: rc = pn_cli_int("--grid", v, 1, 2048, &a->grid, err); a->grid_given = true; break;
-        case OPT_RES: rc = pn_pov_parse_resolution(v, &a->opts.width, &a->opts.height, err); break;
+        case OPT_RES: rc = pn_cli_resolution("--resolution", v, &a->opts.width, &a->opts.height, err); break;
         case OPT_THREADS: rc = pn_cli_int("--threads", v, 1, 512, &a->threads, err); break;
         case OPT_JSON: a->json = v; break;
         case OPT_POVRAY: a->povray = v; break;
