@@ -98,5 +98,115 @@ expect 2 "" -- "$BIN" render "$S" -o "$T/a.exr" --spp 0
 cmp -s "$T/a.exr" "$T/keep.exr" && ok || bad "existing output changed by a failed run"
 [ -z "$(ls -A "$T" | grep '^\.')" ] && ok || bad "temp files left: $(ls -A "$T")"
 
+# ---- non-finite values are counted and reported (test hook PENUMBRA_PLANT_NONFINITE) ----------
+/usr/bin/python3 - "$T/a.json" <<'PY' && ok || bad "clean render: non-finite counts or partial flag wrong"
+import json, sys
+m = json.load(open(sys.argv[1]))
+assert m["non_finite_samples"] == 0 and m["non_finite_pixels"] == 0, m
+assert m["partial"] is False and m["tiles_done"] == m["tiles_total"] == 4, m
+assert m["pixels_done"] == m["pixels_total"] == 32 * 24, m
+PY
+PENUMBRA_PLANT_NONFINITE=3,2 "$BIN" render "$S" -o "$T/nan.exr" --resolution 32x24 --spp 2 --shadow-rays 4 --quiet 2>"$T/err"
+rc=$?
+[ "$rc" -eq 0 ] && grep -q 'WARNING: 1 non-finite (NaN/Inf) samples, 1 non-finite pixels (first at pixel (3, 2)) \[planted\]' "$T/err" &&
+  ok || bad "planted NaN not reported on stderr (exit $rc): $(cat "$T/err")"
+/usr/bin/python3 - "$T/nan.json" <<'PY' && ok || bad "planted NaN not counted in the metadata"
+import json, sys
+m = json.load(open(sys.argv[1]))
+assert m["non_finite_samples"] == 1 and m["non_finite_pixels"] == 1, m
+assert m["mean_relative_variance"] is None and m["efficiency"] is None, m
+PY
+printf '0 0 0 0 0 1\n1 0 0 0 0 1\n' >"$T/p2.txt"
+PENUMBRA_PLANT_NONFINITE=1,0 "$BIN" render "$S" --probes "$T/p2.txt" -o "$T/pn.csv" --quiet 2>"$T/err"
+grep -q 'WARNING: 1 non-finite (NaN/Inf) probe estimates (first: probe 1)' "$T/err" && grep -q '"non_finite_probes": 1' "$T/pn.json" &&
+  ok || bad "planted NaN in probe mode not reported: $(cat "$T/err")"
+
+# ---- --max-memory: refused before any work, nothing written -----------------------------------
+expect 2 "needs about 97.0 MiB \(.*image planes 96.0 MiB.*\), more than --max-memory 64.0 MiB" -- \
+  "$BIN" render "$S" -o "$T/mm.exr" --resolution 2048x2048 --max-memory 64M --threads 1
+[ ! -e "$T/mm.exr" ] && ok || bad "--max-memory refusal wrote an output"
+expect 0 "" -- "$BIN" render "$S" -o "$T/mm.exr" --resolution 8x8 --max-memory none --quiet
+expect 2 "--max-memory: expected a size" -- "$BIN" render "$S" -o "$T/x.exr" --max-memory lots
+
+# ---- interrupts, with a real signal in the middle of a render ---------------------------------
+# start_render NAME ARGS...: a render that would take minutes, in the background; returns once
+# its temp output exists (outputs are begun right before the first tile).
+start_render() {
+  local name=$1; shift
+  "$BIN" render "$S" -o "$T/$name.exr" --resolution 64x64 --threads 2 "$@" 2>"$T/$name.err" &
+  rpid=$!
+  for _ in $(seq 1 600); do
+    ls -A "$T" | grep -q "^\.$name\.exr\." && return 0
+    kill -0 "$rpid" 2>/dev/null || return 1
+    sleep 0.05
+  done
+  return 1
+}
+# Without --partial-on-interrupt: no file, one clear line, exit 130.
+for sig in INT TERM; do
+  if start_render "int$sig" --spp 16384 --shadow-rays 1024; then
+    kill -"$sig" "$rpid"; wait "$rpid"; rc=$?
+    want="interrupted (SIGINT)"; [ "$sig" = TERM ] && want="terminated (SIGTERM)"
+    [ "$rc" -eq 130 ] && grep -qF "penumbra: $want, incomplete output files removed" "$T/int$sig.err" &&
+      [ -z "$(ls -A "$T" | grep "int$sig\.\(exr\|json\)")" ] && ok ||
+      bad "SIG$sig without --partial-on-interrupt: exit $rc, $(cat "$T/int$sig.err"), files: $(ls -A "$T" | grep "int$sig")"
+  else
+    bad "SIG$sig test: the render did not start"; wait "$rpid"
+  fi
+done
+# With it: the tiles finished so far, marked partial, exit 130.
+for sig in INT TERM; do
+  n=part$sig
+  # Signalled as soon as it starts: the tiles in progress (one per thread) finish, the rest are
+  # never started, whatever the machine's speed (16 tiles, 2 threads).
+  if start_render "$n" --spp 256 --shadow-rays 1024 --png "$T/$n.png" --partial-on-interrupt; then
+    kill -"$sig" "$rpid"; wait "$rpid"; rc=$?
+    [ "$rc" -eq 130 ] && [ "$(grep -c . "$T/$n.err")" -eq 1 ] &&
+      grep -Eq "^penumbra render: interrupted \(SIG$sig\): wrote a PARTIAL image .*$n\.exr \([0-9]+ of 16 tiles, [0-9]+ of 4096 pixels; marked penumbra:partial, not comparable\)$" "$T/$n.err" &&
+      ok || bad "SIG$sig with --partial-on-interrupt: exit $rc, stderr: $(cat "$T/$n.err")"
+    [ -s "$T/$n.exr" ] && [ -s "$T/$n.png" ] && [ -s "$T/$n.json" ] && [ -z "$(ls -A "$T" | grep "^\.$n")" ] && ok ||
+      bad "partial outputs missing or temp files left: $(ls -A "$T" | grep "$n")"
+    # The image: done tiles finite with finite variance, the rest 0 with variance +inf, no NaN;
+    # the counts in the JSON and the header agree with the pixels.
+    /usr/bin/python3 - "$T/$n.exr" "$T/$n.json" <<'PY' && ok || bad "partial image content ($sig)"
+import json, sys
+import numpy as np
+import OpenImageIO as oiio
+m = json.load(open(sys.argv[2]))
+assert m["partial"] is True and m["tiles_total"] == 16 and 0 <= m["tiles_done"] < 16, m
+assert m["pixels_total"] == 4096 and m["pixels_done"] == 256 * m["tiles_done"], m
+assert m["mean_relative_variance"] is None and m["efficiency"] is None, m
+inp = oiio.ImageInput.open(sys.argv[1])
+spec = inp.spec()
+assert spec.get_string_attribute("penumbra:partial") == "%d of 16 tiles" % m["tiles_done"], spec.get_string_attribute("penumbra:partial")
+px = inp.read_image(oiio.FLOAT)
+names = list(spec.channelnames)
+rgb = px[:, :, [names.index(c) for c in "RGB"]]
+var = px[:, :, [names.index("variance." + c) for c in "RGB"]]
+assert not np.isnan(px).any()
+done = np.isfinite(var).all(axis=2)
+assert done.sum() == m["pixels_done"], (done.sum(), m["pixels_done"])
+assert (rgb[~done] == 0).all() and np.isposinf(var[~done]).all()
+assert np.isfinite(rgb).all()
+PY
+    if [ -x "$(dirname "$BIN")/penumbra-compare" ]; then
+      "$BIN" compare "$T/$n.exr" "$T/$n.exr" >/dev/null 2>"$T/cmp.err"; rc=$?
+      [ "$rc" -eq 2 ] && grep -q "a partial render (penumbra:partial = " "$T/cmp.err" && ok ||
+        bad "compare accepted a partial render: exit $rc, $(cat "$T/cmp.err")"
+    fi
+  else
+    bad "SIG$sig partial test: the render did not start"; wait "$rpid"
+  fi
+done
+# A second signal gives up at once: no output.
+if start_render dbl --spp 16384 --shadow-rays 1024 --partial-on-interrupt; then
+  kill -INT "$rpid"; sleep 0.3; kill -INT "$rpid"; wait "$rpid"; rc=$?
+  [ "$rc" -eq 130 ] && grep -q "second signal: stopped at once, incomplete output files removed" "$T/dbl.err" &&
+    [ -z "$(ls -A "$T" | grep 'dbl\.\(exr\|json\)')" ] && ok ||
+    bad "second signal: exit $rc, $(cat "$T/dbl.err"), files: $(ls -A "$T" | grep dbl)"
+else
+  bad "second-signal test: the render did not start"; wait "$rpid"
+fi
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
