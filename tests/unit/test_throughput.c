@@ -1,0 +1,287 @@
+/* test_throughput.c - the batched shadow-sample kernel (integrator_area.c, shadow_block.c,
+ * accum.h): the output does not depend on the block size, the fan test decides like the exact
+ * segment test, and the interleaved lanes give the same sums however the samples are cut.
+ *
+ * This file is built twice (tests/cmake/throughput.cmake): test_throughput with the library's
+ * kernels (PN_BLOCK 64), and test_throughput_b24, whose own copies of integrator_area.c and
+ * shadow_block.c are compiled with PN_BLOCK=24 and linked ahead of the library. The b24 build
+ * only dumps the renders of a fixed list of configurations (area sampling only: the solid-angle
+ * code in the library keeps its own block layout); the cmocka test renders the same list and
+ * demands identical bytes. Nothing here is statistical: every check is exact (the fan check
+ * draws random segments with a fixed seed; a correct kernel disagrees with the exact test only
+ * for a segment within rounding of an occluder's edge, probability ~1e-9 over the whole run). */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "render.h"
+#include "rng.h"
+#include "shadow_block.h"
+
+#ifndef PN_TP_DUMP
+#include <cmocka.h>
+#endif
+
+static const char *head =
+    "{\"format\":\"penumbra-scene/1\",\"camera\":{\"type\":\"orthographic\",\"eye\":[0,0,10],"
+    "\"look_at\":[0,0,0],\"up\":[0,1,0],\"width\":4,\"height\":4},\"film\":{\"width\":12,\"height\":12},"
+    "\"materials\":{\"g\":{\"albedo\":[0.5,0.4,0.3]}},"
+    "\"shapes\":[{\"type\":\"parallelogram\",\"origin\":[-2,-2,0],\"edge1\":[4,0,0],\"edge2\":[0,4,0],\"material\":\"g\"}%s],"
+    "\"lights\":[%s]}";
+
+static const char *square_light = "{\"type\":\"parallelogram\",\"origin\":[-0.5,-0.5,2],\"edge1\":[0,1,0],"
+                                  "\"edge2\":[1,0,0],\"radiance\":[20,18,16]}";
+static const char *square_occluder = ",{\"type\":\"parallelogram\",\"origin\":[-0.0129,-0.2363,1],\"edge1\":[0.5,0,0],"
+                                     "\"edge2\":[0,0.5,0],\"material\":\"g\"}";
+static const char *mixed_occluders =
+    ",{\"type\":\"triangle\",\"vertices\":[[-0.6,-0.4,1.2],[0.1,-0.5,1.1],[-0.2,0.3,1.3]],\"material\":\"g\"}"
+    ",{\"type\":\"disk\",\"center\":[0.4,0.3,0.9],\"normal\":[0.2,0.1,1],\"radius\":0.3,\"material\":\"g\"}"
+    ",{\"type\":\"sphere\",\"center\":[-0.5,0.6,0.7],\"radius\":0.25,\"material\":\"g\"}"
+    ",{\"type\":\"parallelogram\",\"origin\":[0.5,-0.9,0.5],\"edge1\":[0.3,0.1,0.2],\"edge2\":[-0.1,0.4,0.3],\"material\":\"g\"}";
+static const char *two_lights =
+    "{\"type\":\"parallelogram\",\"origin\":[-0.5,-0.5,2],\"edge1\":[0,1,0],\"edge2\":[1,0,0],\"radiance\":[20,20,20]},"
+    "{\"type\":\"disk\",\"center\":[1,1,1],\"normal\":[-1,-1,-1],\"radius\":0.2,\"radiance\":[50,40,30]}";
+static const char *tri_light = "{\"type\":\"triangle\",\"vertices\":[[-0.5,-0.5,2],[-0.5,0.5,2],[0.5,-0.5,2]],"
+                               "\"radiance\":[20,20,20],\"two_sided\":true}";
+
+typedef struct config {
+    const char *shapes, *lights;
+    pn_pattern pattern;
+    pn_light_selection selection;
+    pn_pixel_sampling pixels;
+    int spp, rays;
+    pn_visibility vis;
+    bool probes; /* also probes (spp calls into one accumulator) */
+} config;
+
+/* Block tails (rays not a multiple of 8, 24 or 64, fewer than 8), every area-sampling path:
+ * the fan (single light, several passes), the general per-sample path (disk, triangle lights,
+ * per-sample light choice), all occluder kinds, the BVH back-end. */
+static const config configs[] = {
+    {"", NULL, PN_PATTERN_STRATIFIED, PN_SELECT_POWER, PN_PIXEL_CENTER, 1, 64, PN_VIS_BRUTE_FORCE, true},
+    {"", NULL, PN_PATTERN_STRATIFIED, PN_SELECT_POWER, PN_PIXEL_JITTERED, 3, 100, PN_VIS_BRUTE_FORCE, true},
+    {"", NULL, PN_PATTERN_INDEPENDENT, PN_SELECT_POWER, PN_PIXEL_CENTER, 2, 7, PN_VIS_BRUTE_FORCE, false},
+    {"", NULL, PN_PATTERN_SOBOL, PN_SELECT_POWER, PN_PIXEL_CENTER, 1, 50, PN_VIS_BVH, false},
+    {"mixed", NULL, PN_PATTERN_STRATIFIED, PN_SELECT_POWER, PN_PIXEL_CENTER, 1, 81, PN_VIS_BRUTE_FORCE, true},
+    {"mixed", NULL, PN_PATTERN_INDEPENDENT, PN_SELECT_POWER, PN_PIXEL_CENTER, 1, 33, PN_VIS_BVH, false},
+    {"", "two", PN_PATTERN_INDEPENDENT, PN_SELECT_ALL, PN_PIXEL_CENTER, 1, 37, PN_VIS_BRUTE_FORCE, true},
+    {"mixed", "two", PN_PATTERN_STRATIFIED, PN_SELECT_POWER, PN_PIXEL_CENTER, 2, 50, PN_VIS_BRUTE_FORCE, false},
+    {"mixed", "tri", PN_PATTERN_HALTON, PN_SELECT_POWER, PN_PIXEL_CENTER, 1, 65, PN_VIS_BRUTE_FORCE, false},
+};
+#define NCONFIGS (sizeof configs / sizeof configs[0])
+
+static int load(const config *c, pn_scene *s, pn_error *err) {
+    char json[8192];
+    const char *shapes = !*c->shapes ? square_occluder : mixed_occluders;
+    const char *lights = !c->lights ? square_light : strcmp(c->lights, "two") == 0 ? two_lights : tri_light;
+    snprintf(json, sizeof json, head, shapes, lights);
+    if (pn_scene_load_string(json, "test_throughput", s, err)) return -1;
+    s->render.light_sampling = PN_LS_AREA;
+    s->render.pattern = c->pattern;
+    s->render.light_selection = c->selection;
+    s->render.pixel_sampling = c->pixels;
+    s->render.spp = c->spp;
+    s->render.shadow_rays = c->rays;
+    s->render.seed = 7;
+    return 0;
+}
+
+typedef struct buffer {
+    unsigned char *p;
+    size_t n, cap;
+} buffer;
+
+static void put(buffer *b, const void *data, size_t n) {
+    if (b->n + n > b->cap) {
+        b->cap = 2 * (b->n + n);
+        b->p = realloc(b->p, b->cap);
+        if (!b->p) abort();
+    }
+    memcpy(b->p + b->n, data, n);
+    b->n += n;
+}
+
+/* Renders configuration i (image, and probes where asked) with 2 threads, appending the raw
+ * bytes of every output to *out. Returns -1 on failure, with a message on stderr. */
+static int render_config(size_t i, buffer *out) {
+    const config *c = &configs[i];
+    pn_scene s;
+    pn_error err = {0};
+    pn_world *w = NULL;
+    pn_integrator it;
+    if (load(c, &s, &err) || pn_world_build_ex(&s, c->vis, &w, &err) ||
+        pn_integrator_init(&it, &s, w, &s.render, PN_DISK_POLAR, PN_TRI_CONDITIONAL, &err)) {
+        fprintf(stderr, "config %zu: %s\n", i, err.msg);
+        return -1;
+    }
+    pn_image img;
+    pn_render_stats st;
+    int rc = pn_render_image(&it, 2, true, &img, &st, &err);
+    if (rc == 0) {
+        size_t np = 3 * (size_t)img.width * (size_t)img.height;
+        put(out, img.rgb, np * sizeof img.rgb[0]);
+        put(out, img.var, np * sizeof img.var[0]);
+        pn_image_free(&img);
+    }
+    if (rc == 0 && c->probes) {
+        enum { NP = 40 };
+        pn_probe p[NP];
+        double E[NP][3], se[NP][3];
+        for (int k = 0; k < NP; ++k) {
+            p[k].p = pn_v3(-1.5 + 3.0 * k / NP, 0.7 - 0.03 * k, 0.0);
+            p[k].n = pn_normalize(pn_v3(0.1 * (k % 3), -0.05 * (k % 5), 1.0));
+        }
+        rc = pn_render_probes(&it, p, NP, 2, true, E, se, &st, &err);
+        if (rc == 0) put(out, E, sizeof E), put(out, se, sizeof se);
+    }
+    if (rc) fprintf(stderr, "config %zu: %s\n", i, err.msg);
+    pn_integrator_free(&it);
+    pn_world_free(w);
+    pn_scene_free(&s);
+    return rc;
+}
+
+#ifdef PN_TP_DUMP
+/* test_throughput_b24 FILE: writes every configuration's outputs, rendered with PN_BLOCK = 24. */
+int main(int argc, char **argv) {
+    if (argc != 2) {
+        fprintf(stderr, "usage: test_throughput_b24 FILE\n");
+        return 2;
+    }
+    buffer b = {0};
+    for (size_t i = 0; i < NCONFIGS; ++i)
+        if (render_config(i, &b)) return 1;
+    FILE *f = fopen(argv[1], "wb");
+    if (!f || fwrite(b.p, 1, b.n, f) != b.n || fclose(f) != 0) {
+        fprintf(stderr, "test_throughput_b24: cannot write %s\n", argv[1]);
+        return 1;
+    }
+    free(b.p);
+    return 0;
+}
+#else
+
+_Static_assert(PN_BLOCK == 64, "the reference build uses the library's block size");
+
+/* The same bytes with blocks of 24 and 64 samples, for every configuration. */
+static void test_block_size_independent(void **st) {
+    (void)st;
+    const char *path = PN_BINARY_DIR "/tests/test_throughput_b24.out";
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "'%s' '%s'", PN_B24_BIN, path);
+    assert_int_equal(system(cmd), 0);
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    buffer theirs = {0};
+    unsigned char chunk[65536];
+    size_t got;
+    while ((got = fread(chunk, 1, sizeof chunk, f)) > 0) put(&theirs, chunk, got);
+    fclose(f);
+    remove(path);
+    size_t off = 0;
+    for (size_t i = 0; i < NCONFIGS; ++i) {
+        buffer mine = {0};
+        assert_int_equal(render_config(i, &mine), 0);
+        if (off + mine.n > theirs.n || memcmp(mine.p, theirs.p + off, mine.n) != 0)
+            fail_msg("config %zu (rays %d, spp %d): outputs differ between PN_BLOCK 64 and 24", i,
+                     configs[i].rays, configs[i].spp);
+        off += mine.n;
+        free(mine.p);
+    }
+    assert_int_equal(off, theirs.n);
+    free(theirs.p);
+}
+
+/* pn_occlude_fan against the exact segment test (pn_world_occluded) on random fans: shading
+ * points above, below and beside every occluder kind, random planar lights. The check has power
+ * only if both answers occur often: at least 10 % of the segments must be blocked and 10 % not. */
+static void test_fan_matches_exact(void **st) {
+    (void)st;
+    config c = configs[4];
+    pn_scene s;
+    pn_error err = {0};
+    assert_int_equal(load(&c, &s, &err), 0);
+    pn_world *w;
+    assert_int_equal(pn_world_build_ex(&s, PN_VIS_BRUTE_FORCE, &w, &err), 0);
+    pn_rng r = pn_rng_make(pn_rng_key(99, 1, 2));
+    long blocked = 0, total = 0, differ = 0;
+    for (int trial = 0; trial < 3000; ++trial) {
+        /* A shading point in a box around the occluders; a light parallelogram above them with a
+         * random tilt (two-sided emitters make any orientation meaningful here). */
+        pn_vec3 x = pn_v3(-1.2 + 2.4 * pn_rng_next(&r), -1.2 + 2.4 * pn_rng_next(&r), 0.05 + 0.4 * pn_rng_next(&r));
+        pn_fan fan;
+        fan.o = pn_v3(-1.0 + pn_rng_next(&r), -1.0 + pn_rng_next(&r), 1.6 + pn_rng_next(&r));
+        fan.e1 = pn_v3(0.5 + pn_rng_next(&r), 0.3 * pn_rng_next(&r) - 0.15, 0.4 * pn_rng_next(&r) - 0.2);
+        fan.e2 = pn_v3(0.3 * pn_rng_next(&r) - 0.15, 0.5 + pn_rng_next(&r), 0.4 * pn_rng_next(&r) - 0.2);
+        fan.target = -1;
+        int n = 1 + trial % PN_BLOCK;
+        double u[PN_BLOCK], v[PN_BLOCK], g[PN_BLOCK];
+        for (int j = 0; j < n; ++j) u[j] = pn_rng_next(&r), v[j] = pn_rng_next(&r), g[j] = 1.0;
+        pn_occlude_fan(w, x, 0, &fan, n, u, v, g);
+        for (int j = 0; j < n; ++j) {
+            pn_vec3 y = pn_add(fan.o, pn_add(pn_scale(fan.e1, u[j]), pn_scale(fan.e2, v[j])));
+            bool exact = pn_world_occluded(w, x, y, 0, -1);
+            differ += exact != (g[j] == 0.0);
+            blocked += exact;
+            ++total;
+        }
+    }
+    if (differ) fail_msg("fan and exact test disagree on %ld of %ld segments", differ, total);
+    assert_true(blocked > total / 10 && blocked < total - total / 10);
+    pn_world_free(w);
+    pn_scene_free(&s);
+}
+
+/* Lanes: the same bits however the samples are split into calls (multiples of the lane count),
+ * and the right mean and variance (two-pass reference, relative 1e-12). */
+static void test_lanes(void **st) {
+    (void)st;
+    enum { N = 203 };
+    double y[N], mean = 0.0, var = 0.0;
+    pn_rng r = pn_rng_make(5);
+    for (int k = 0; k < N; ++k) y[k] = 3.0 + pn_rng_next(&r) * (k % 7 == 0 ? 10.0 : 1.0), mean += y[k];
+    mean /= N;
+    for (int k = 0; k < N; ++k) var += (y[k] - mean) * (y[k] - mean);
+    var /= N - 1;
+    const int splits[] = {8, 16, 24, 64, 200};
+    pn_lanes ref;
+    pn_lanes_reset(&ref);
+    pn_lanes_add(&ref, y, N, y[0]);
+    for (size_t s = 0; s < sizeof splits / sizeof splits[0]; ++s) {
+        pn_lanes l;
+        pn_lanes_reset(&l);
+        for (int k0 = 0; k0 < N; k0 += splits[s]) pn_lanes_add(&l, y + k0, N - k0 < splits[s] ? N - k0 : splits[s], y[0]);
+        if (memcmp(&l, &ref, sizeof l) != 0) fail_msg("lanes differ when split by %d", splits[s]);
+    }
+    double s1, s2;
+    pn_lanes_total(&ref, &s1, &s2);
+    double m = y[0] + s1 / N, v = (s2 - s1 * s1 / N) / (N - 1);
+    assert_true(fabs(m - mean) <= 1e-12 * mean);
+    assert_true(fabs(v - var) <= 1e-12 * var);
+    /* Merging into a non-empty accumulator: the pooled mean and variance of both halves. */
+    pn_accum3 a, b;
+    pn_accum3_reset(&a);
+    pn_accum3_reset(&b);
+    for (int k = 0; k < 100; ++k) pn_accum3_add(&a, (const double[3]){y[k], 0.0, 2.0 * y[k]});
+    for (int k = 100; k < N; ++k) pn_accum3_add(&b, (const double[3]){y[k], 0.0, 2.0 * y[k]});
+    pn_accum3_merge(&a, &b);
+    assert_int_equal(a.n, N);
+    assert_true(fabs(pn_accum3_mean(&a, 0) - mean) <= 1e-12 * mean);
+    assert_true(fabs(pn_accum3_variance(&a, 2) - 4.0 * var) <= 1e-12 * 4.0 * var);
+    assert_true(pn_accum3_variance(&a, 1) == 0.0);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_lanes),
+        cmocka_unit_test(test_fan_matches_exact),
+        cmocka_unit_test(test_block_size_independent),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
+#endif
