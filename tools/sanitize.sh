@@ -2,6 +2,7 @@
 # tools/sanitize.sh - the sanitizer suite (issue 8, docs/hardening.md).
 #
 #   tools/sanitize.sh [--build-dir DIR] [--plain-dir DIR] [--jobs N] [--no-valgrind] [--no-tests]
+#                     [--require-valgrind]
 #
 # 1. Configures DIR (default build-asan/) with -DPENUMBRA_SANITIZE=ON (AddressSanitizer +
 #    UndefinedBehaviorSanitizer, UB not recoverable), -O2 -g and assertions ON (no NDEBUG in C),
@@ -12,6 +13,7 @@
 #    render and, when penumbra-reference is built, one small reference, using the plain
 #    (unsanitized) build in --plain-dir (default build/, the `make check` tree; configured and
 #    built when missing). Valgrind cannot run ASan binaries, hence the second tree.
+# --require-valgrind (CI): a missing valgrind fails instead of being skipped.
 # Prints the time of each step. Exit 0 = clean, 1 = a test failed or valgrind reported an
 # error, 2 = bad usage or a failed build.
 set -uo pipefail
@@ -21,6 +23,7 @@ PLAIN_DIR=$ROOT/build
 JOBS=2
 VALGRIND=1
 TESTS=1
+REQUIRE_VG=0
 while [ $# -gt 0 ]; do
   case $1 in
     --build-dir) ASAN_DIR=$2; shift 2 ;;
@@ -28,7 +31,8 @@ while [ $# -gt 0 ]; do
     --jobs) JOBS=$2; shift 2 ;;
     --no-valgrind) VALGRIND=0; shift ;;
     --no-tests) TESTS=0; shift ;;
-    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --require-valgrind) REQUIRE_VG=1; shift ;;
+    -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "sanitize.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -73,7 +77,12 @@ fi
 # ---- 2. valgrind on the plain build -----------------------------------------------------------
 if [ "$VALGRIND" -eq 1 ]; then
   if ! command -v valgrind >/dev/null; then
-    summary+=("valgrind: SKIPPED (not installed)")
+    if [ "$REQUIRE_VG" -eq 1 ]; then
+      status=1
+      summary+=("valgrind: NOT INSTALLED (required)")
+    else
+      summary+=("valgrind: SKIPPED (not installed)")
+    fi
   else
     t0=$(date +%s)
     if [ ! -f "$PLAIN_DIR/CMakeCache.txt" ]; then
