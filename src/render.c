@@ -358,7 +358,7 @@ int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, 
 }
 
 /* ---- memory estimate ------------------------------------------------------------------------- */
-#define MEM_EMBREE_PER_PRIM ((uint64_t)160) /* Embree 3 BVH4 + float vertex/index copies, per prim */
+#define MEM_EMBREE_PER_PRIM ((uint64_t)240) /* measured: docs/hardening.md */
 #define MEM_BRUTE_FORCE_MAX 8               /* world.c: up to 8 primitives need no BVH */
 
 uint64_t pn_render_scene_prims(const pn_scene *sc, uint64_t *mesh_bytes) {
