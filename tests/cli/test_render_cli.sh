@@ -127,6 +127,11 @@ expect 2 "needs about 97.0 MiB \(.*image planes 96.0 MiB.*\), more than --max-me
 [ ! -e "$T/mm.exr" ] && ok || bad "--max-memory refusal wrote an output"
 expect 0 "" -- "$BIN" render "$S" -o "$T/mm.exr" --resolution 8x8 --max-memory none --quiet
 expect 2 "--max-memory: expected a size" -- "$BIN" render "$S" -o "$T/x.exr" --max-memory lots
+for size in 1.5G 8GiB 512MB 2t 4194304; do
+  expect 0 "" -- "$BIN" render "$S" -o "$T/mm.exr" --resolution 8x8 --max-memory "$size" --quiet
+done
+# 2048x2048 x 24 B = 96 MiB of image planes, + 1 MiB for the thread: 96.5M is not enough.
+expect 2 "more than --max-memory 96.5 MiB" -- "$BIN" render "$S" -o "$T/mm.exr" --resolution 2048x2048 --max-memory 96.5M --threads 1
 
 # ---- interrupts, with a real signal in the middle of a render ---------------------------------
 # start_render NAME ARGS...: a render that would take minutes, in the background; returns once
