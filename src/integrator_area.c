@@ -6,9 +6,11 @@
 
 /* Area sampling, a block of PN_BLOCK samples at a time (structure of arrays): pattern points,
  * then light points and unoccluded weights, then the block's visibility (shadow_block.h), then
- * accumulation in sample order, so the result does not depend on the block size. With light
- * selection "all" (or a single light) each light gets one sample per pattern point, in a pass
- * of its own. */
+ * accumulation into interleaved lanes (accum.h: sample k to lane k mod 8, one shift per call),
+ * so the result does not depend on the block size or the thread count. With light selection
+ * "all" (or a single light) each light gets one sample per pattern point, in a pass of its own;
+ * a lone Lambertian parallelogram light takes the fan path (no 3D points, no division per
+ * occluder), everything else the general per-sample path. */
 typedef struct area_pass {
     const pn_light_info *li; /* the light of every sample in the pass, or NULL: per sample */
     double pick;
