@@ -4,7 +4,9 @@
 #include <string.h>
 
 #include "intersect.h"
+#include "sa_block.h"
 #include "shadow_block.h"
+#include "simd.h"
 #include "solid_angle.h"
 
 /* The solid-angle sampler of one primitive as seen from x (solid_angle.h): prepared once per
@@ -88,10 +90,78 @@ static inline double mis_weight(pn_mis_heuristic h, double pa, double pb) {
     return pa * pa / (pa * pa + pb * pb);
 }
 
+/* Unoccluded weights of block-sampled lanes (sa_block.h) of light li: the same factor as
+ * sample_light_solid_angle and the loop below give a scalar sample, emission * cos_x * MIS weight
+ * / pdf, in a loop the compiler vectorises; `mode` (0 no MIS, 1 balance, 2 power) is a constant
+ * in each instance. nl: the light's unit normal. */
+static inline __attribute__((always_inline)) void block_weights_mode(const pn_light_info *li, pn_vec3 nl, pn_vec3 n, int m,
+        const double *restrict wx, const double *restrict wy, const double *restrict wz, const double *restrict pdf,
+        const double *restrict pick, double *restrict g, const int mode) {
+    const int iso = li->light->emission != PN_EMISSION_LAMBERTIAN, two = li->light->two_sided;
+    const double mx = nl.x, my = nl.y, mz = nl.z;
+    for (int j = 0; j < m; ++j) {
+        double cx = n.x * wx[j] + n.y * wy[j] + n.z * wz[j];
+        double cy = -(mx * wx[j] + my * wy[j] + mz * wz[j]);
+        int front = (cy > 0.0) | (two & (cy < 0.0));
+        double e = iso ? 1.0 / fabs(cy) : 1.0;
+        double pw = pick[j] * pdf[j], pc = cx * PN_INV_PI;
+        double v = mode == 0 ? e * cx / pw : mode == 1 ? e * cx / (pw + pc) : e * cx * pw / (pw * pw + pc * pc);
+        g[j] = (cx > 0.0) & front & (pdf[j] > 0.0) ? v : 0.0;
+    }
+}
+
+PN_VECTOR_CLONES static void block_weights(const pn_light_info *li, pn_vec3 nl, pn_vec3 n, int mode, int m,
+                                           const double *wx, const double *wy, const double *wz, const double *pdf,
+                                           const double *pick, double *g) {
+    if (mode == 0) block_weights_mode(li, nl, n, m, wx, wy, wz, pdf, pick, g, 0);
+    else if (mode == 1) block_weights_mode(li, nl, n, m, wx, wy, wz, pdf, pick, g, 1);
+    else block_weights_mode(li, nl, n, m, wx, wy, wz, pdf, pick, g, 2);
+}
+
+/* Block-samples every lane of light l (light_of[j] == l, not done) whose prepared sampler
+ * supports it: samples, weighs and stores into blk (through a gather and scatter unless every
+ * lane of the block is l's), and marks the lanes done. */
+static void sample_lanes_block(const pn_integrator *it, sa_cache *cache, int l, pn_vec3 x, pn_vec3 n, int k0,
+                               uint64_t select_key, const double *su, const double *sv, const double *pick,
+                               const int *light_of, unsigned char *done, pn_segment_block *blk) {
+    const pn_light_info *li = &it->lights.info[l];
+    if (li->nprims != 1 || l >= SA_CACHE) return;
+    pn_sa_light scratch;
+    const pn_sa_light *L = sa_for(cache, it, li, li->first_prim, x, &scratch);
+    if (!pn_sa_block_supported(L)) return;
+    int idx[PN_BLOCK], m = 0;
+    for (int j = 0; j < blk->n; ++j)
+        if (light_of[j] == l && !done[j]) idx[m++] = j;
+    if (m == 0) return;
+    bool all = m == blk->n; /* then idx[i] = i */
+    double gu[PN_BLOCK], gv[PN_BLOCK], gp[PN_BLOCK];
+    double wx[PN_BLOCK], wy[PN_BLOCK], wz[PN_BLOCK], yx[PN_BLOCK], yy[PN_BLOCK], yz[PN_BLOCK], d[PN_BLOCK], pdf[PN_BLOCK], g[PN_BLOCK];
+    const double *pu = su, *pv = sv, *pp = pick;
+    double *oyx = blk->yx, *oyy = blk->yy, *oyz = blk->yz, *og = blk->g;
+    if (!all) {
+        for (int i = 0; i < m; ++i) gu[i] = su[idx[i]], gv[i] = sv[idx[i]], gp[i] = pick[idx[i]];
+        pu = gu, pv = gv, pp = gp, oyx = yx, oyy = yy, oyz = yz, og = g;
+    }
+    pn_rng rng[PN_BLOCK]; /* the disk's rejected first attempts continue on the sample's stream */
+    if (L->kind == PN_SA_DISK)
+        for (int i = 0; i < m; ++i) rng[i].key = select_key, rng[i].counter = (uint64_t)(k0 + idx[i]) << 24;
+    pn_sa_sample_block(L, m, pu, pv, L->kind == PN_SA_DISK ? rng : NULL, wx, wy, wz, oyx, oyy, oyz, d, pdf);
+    int mode = it->s.light_sampling != PN_LS_MIS ? 0 : it->s.mis_heuristic == PN_MIS_BALANCE ? 1 : 2;
+    block_weights(li, pn_normalize(L->n), n, mode, m, wx, wy, wz, pdf, pp, og);
+    for (int i = 0; i < m; ++i) {
+        int j = idx[i];
+        if (!all) blk->g[j] = g[i], blk->yx[j] = yx[i], blk->yy[j] = yy[i], blk->yz[j] = yz[i];
+        blk->target[j] = li->first_prim;
+        done[j] = 1;
+    }
+}
+
+_Static_assert(PN_BLOCK % PN_ACCUM_LANES == 0, "a block must hold whole accumulator lanes");
+
 /* Solid-angle sampling (alone) or MIS of solid-angle light sampling with cosine sampling: each
  * sample is one light sample per light choice (all lights with selection "all"), plus for MIS one
  * cosine-distributed direction, each weighted by the heuristic against the other's density. */
-void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self, const pn_pattern_gen *pattern,
+PN_VECTOR_CLONES void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self, const pn_pattern_gen *pattern,
                           uint64_t select_key, const double scale[3], pn_accum3 *acc, pn_sample_counts *cnt) {
     const pn_lights *ls = &it->lights;
     const pn_prim *prims = pn_world_prims(it->world);
@@ -106,35 +176,62 @@ void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, 
     int light_of[PN_BLOCK];
     unsigned char blocked[PN_BLOCK];
     pn_segment_block blk;
+    pn_lanes lanes[3];
+    double K[3] = {0.0, 0.0, 0.0};
+    for (int c = 0; c < 3; ++c) pn_lanes_reset(&lanes[c]);
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
         blk.n = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
-        blk.common_target = -1;
         pn_pattern_fill(pattern, k0, blk.n, ux, uy);
         for (int j = 0; j < blk.n; ++j) f[0][j] = f[1][j] = f[2][j] = 0.0;
         /* Light samples: directions and unoccluded weights per sample, then the block's
          * visibility (shadow_block.h), then the radiance of the unblocked ones. */
         for (int ps = 0; ps < npass; ++ps) {
+            /* The light of each sample (its pattern point remapped by the choice), then the
+             * lights the block sampler serves, then the rest one sample at a time. */
+            double su[PN_BLOCK], sv[PN_BLOCK], pick[PN_BLOCK];
+            unsigned char done[PN_BLOCK];
+            for (int j = 0; j < blk.n; ++j) pick[j] = 1.0, light_of[j] = ps, su[j] = ux[j], sv[j] = uy[j], done[j] = 0;
+            if (!per_light)
+                for (int j = 0; j < blk.n; ++j) {
+                    pn_rng extra = {select_key, (uint64_t)(k0 + j) << 24};
+                    pn_vec2 u = pn_v2(ux[j], uy[j]);
+                    light_of[j] = (int)(pn_lights_pick(ls, &u, &extra, &pick[j]) - ls->info);
+                    su[j] = u.x, sv[j] = u.y;
+                }
+            /* One light with one primitive: every segment ends on it (shadow_block.h). */
+            blk.common_target = per_light && ls->info[ps].nprims == 1 ? ls->info[ps].first_prim : -1;
+            if (per_light) {
+                sample_lanes_block(it, &cache, ps, x, n, k0, select_key, su, sv, pick, light_of, done, &blk);
+            } else {
+                for (int l = 0; l < ls->n && l < SA_CACHE; ++l)
+                    sample_lanes_block(it, &cache, l, x, n, k0, select_key, su, sv, pick, light_of, done, &blk);
+            }
             for (int j = 0; j < blk.n; ++j) {
+                if (done[j]) continue;
                 pn_rng extra = {select_key, (uint64_t)(k0 + j) << 24};
-                double pick = 1.0;
-                pn_vec2 u = pn_v2(ux[j], uy[j]);
-                const pn_light_info *li = per_light ? &ls->info[ps] : pn_lights_pick(ls, &u, &extra, &pick);
-                int l = (int)(li - ls->info);
+                const pn_light_info *li = &ls->info[light_of[j]];
                 sa_light_sample ss;
-                sample_light_solid_angle(it, &cache, li, pick, x, n, u, &extra, &ss);
+                sample_light_solid_angle(it, &cache, li, pick[j], x, n, pn_v2(su[j], sv[j]), &extra, &ss);
                 cnt->fallbacks += ss.fallback;
                 double wgt = mis && ss.g > 0.0 ? mis_weight(it->s.mis_heuristic, ss.pdf_w, pn_dot(n, ss.w) * PN_INV_PI) : 1.0;
                 blk.g[j] = ss.g > 0.0 ? ss.g * wgt / ss.pdf_w : 0.0;
                 blk.yx[j] = ss.y.x, blk.yy[j] = ss.y.y, blk.yz[j] = ss.y.z;
                 blk.target[j] = ss.prim;
-                light_of[j] = l;
             }
             cnt->rays += (uint64_t)blk.n;
             pn_occluded_block(it->world, x, self, &blk, blocked);
-            for (int j = 0; j < blk.n; ++j) {
-                if (blocked[j] || blk.g[j] == 0.0) continue;
-                const double *L = ls->info[light_of[j]].light->radiance;
-                for (int c = 0; c < 3; ++c) f[c][j] += L[c] * blk.g[j];
+            if (per_light) {
+                const double *L = ls->info[ps].light->radiance;
+                double vis[PN_BLOCK];
+                for (int j = 0; j < blk.n; ++j) vis[j] = blocked[j] ? 0.0 : blk.g[j];
+                for (int c = 0; c < 3; ++c)
+                    for (int j = 0; j < blk.n; ++j) f[c][j] += L[c] * vis[j];
+            } else {
+                for (int j = 0; j < blk.n; ++j) {
+                    if (blocked[j] || blk.g[j] == 0.0) continue;
+                    const double *L = ls->info[light_of[j]].light->radiance;
+                    for (int c = 0; c < 3; ++c) f[c][j] += L[c] * blk.g[j];
+                }
             }
         }
         if (mis) {
@@ -160,10 +257,19 @@ void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, 
             }
             cnt->rays += (uint64_t)blk.n;
         }
-        for (int j = 0; j < blk.n; ++j) {
-            double y[3] = {f[0][j] * scale[0], f[1][j] * scale[1], f[2][j] * scale[2]};
-            pn_accum3_add(acc, y);
+        /* Accumulated in interleaved lanes (accum.h), shifted by the call's first sample. */
+        for (int c = 0; c < 3; ++c) {
+            for (int j = 0; j < blk.n; ++j) f[c][j] *= scale[c];
+            if (k0 == 0) K[c] = f[c][0];
+            pn_lanes_add(&lanes[c], f[c], blk.n, K[c]);
         }
     }
+    pn_accum3 out;
+    out.n = (uint64_t)pattern->count;
+    for (int c = 0; c < 3; ++c) {
+        out.k[c] = K[c];
+        pn_lanes_total(&lanes[c], &out.s1[c], &out.s2[c]);
+    }
+    pn_accum3_merge(acc, &out);
 }
 

@@ -30,8 +30,8 @@ PN_VECTOR_CLONES static void rect_lanes(const pn_sph_rect *r, int n, const doubl
         double au = ux[j] * S + k, sau, cau;
         pn_sa_sincos(au, &sau, &cau);
         double num = cau * b0 - b1;
-        double fu = num / sau;
-        double cu = copysign(1.0, fu) / sqrt(fu * fu + b0 * b0);
+        /* cu = sign(fu) / sqrt(fu^2 + b0^2) with fu = num / sau, without the division by sau. */
+        double cu = copysign(fabs(sau), num * sau) / sqrt(num * num + b0 * b0 * (sau * sau));
         cu = cu < -ONE_M ? -ONE_M : cu > ONE_M ? ONE_M : cu;
         double omc2 = 1.0 - cu * cu;
         double xu = -(cu * z0) / sqrt(omc2);
@@ -39,11 +39,15 @@ PN_VECTOR_CLONES static void rect_lanes(const pn_sph_rect *r, int n, const doubl
         xu = xu > x1 ? x1 : xu;
         double dd2 = xu * xu + z0 * z0;
         double h0 = y0 / sqrt(dd2 + y0 * y0), h1 = y1 / sqrt(dd2 + y1 * y1);
-        double cond = (fabs(au) / S + (fabs(cau * b0) + fabs(b1)) / fabs(num) + 1.0 / omc2) * 0x1p-52;
-        double fp = fabs(z0) * (h1 - h0) / dd2;
-        newton[j] = !(cond <= 1e-13) & (fp > 0.0);
+        /* spherical_rect.c's condition estimate (|au| / S + (|cau b0| + |b1|) / |num| + 1 / omc2)
+         * eps <= 1e-13 holds when each term is within a third of it: a lane that fails this
+         * division-free test goes to the scalar code, which applies the exact test (and its
+         * Newton step where that asks for it), so the block never serves a lane the scalar
+         * code would have polished. */
+        const double lim = 1e-13 / 3.0 * 0x1p52;
+        newton[j] = !((fabs(au) <= lim * S) & (fabs(cau * b0) + fabs(b1) <= lim * fabs(num)) & (1.0 <= lim * omc2));
         double hv = h0 + uy[j] * (h1 - h0), hv2 = hv * hv;
-        double yv = hv2 < 1.0 ? hv * sqrt(dd2) / sqrt(1.0 - hv2) : (hv > 0.0 ? y1 : y0);
+        double yv = hv2 < 1.0 ? hv * sqrt(dd2 / (1.0 - hv2)) : (hv > 0.0 ? y1 : y0);
         yv = yv >= y0 ? yv : y0;
         yv = yv > y1 ? y1 : yv;
         xo[j] = xu, yo[j] = yv;
