@@ -9,9 +9,12 @@
 
 /* Below this many primitives a flat loop beats the BVH for one ray (no box tests, no stack). */
 #define PN_BRUTE_FORCE_MAX 8
-/* AUTO: up to this many primitives the vectorised block test of shadow_block.c beats every
- * per-ray back-end; beyond it Embree (or, without Embree, our BVH). Measured: see README. */
-#define PN_AUTO_BRUTE_FORCE_MAX 8
+/* AUTO: up to this many primitives the vectorised block test of shadow_block.c beats Embree;
+ * beyond it Embree (or, without Embree, our BVH). Measured 2026-12-14 on the soft-shadow scene
+ * with its occluder replaced by N small triangles (256x256, 64 area rays, 1 thread, M samples per
+ * CPU-second, best of 3 under load ~5): N+2 = 34 prims: brute force 58, Embree 43, BVH 20;
+ * 50: 42 / 44 / 26; 66: 33 / 44 / 27; 130: 18 / 40 / 24. Crossover at ~50. */
+#define PN_AUTO_BRUTE_FORCE_MAX 48
 #define PN_STACK_MAX 128
 
 struct pn_world {

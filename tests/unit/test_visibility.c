@@ -359,17 +359,28 @@ static void test_render_embree_matches_bvh(void **st) {
         }
 }
 
-/* AUTO picks brute force for a few primitives and Embree (or the BVH without it) for a mesh. */
+/* AUTO picks brute force up to 48 primitives and Embree (or the BVH without it) beyond. */
 static void test_auto_choice(void **st) {
     (void)st;
     pn_scene s = test_scene();
     pn_world *w;
     pn_error err = {0};
     assert_int_equal(pn_world_build(&s, &w, &err), 0);
+    assert_true(pn_world_prim_count(w) > 48);
     assert_int_equal(pn_world_visibility(w), pn_embree_available() ? PN_VIS_EMBREE : PN_VIS_BVH);
     pn_world_free(w);
     s.nshapes = 2, s.nlights = 1; /* ground and wall, one light */
     assert_int_equal(pn_world_build(&s, &w, &err), 0);
+    assert_int_equal(pn_world_visibility(w), PN_VIS_BRUTE_FORCE);
+    pn_world_free(w);
+    s.nshapes = 7 + 37; /* 14 primitives in the first 7 shapes (the mesh has 8), 37 more, one light */
+    assert_int_equal(pn_world_build(&s, &w, &err), 0);
+    assert_int_equal(pn_world_prim_count(w), 52);
+    assert_int_equal(pn_world_visibility(w), pn_embree_available() ? PN_VIS_EMBREE : PN_VIS_BVH);
+    pn_world_free(w);
+    s.nshapes = 7 + 33; /* 48 primitives */
+    assert_int_equal(pn_world_build(&s, &w, &err), 0);
+    assert_int_equal(pn_world_prim_count(w), 48);
     assert_int_equal(pn_world_visibility(w), PN_VIS_BRUTE_FORCE);
     pn_world_free(w);
     s.nshapes = 47, s.nlights = 3;
