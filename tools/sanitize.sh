@@ -63,7 +63,17 @@ if [ "$TESTS" -eq 1 ]; then
   (cd "$ASAN_DIR" && ctest --output-on-failure -j "$JOBS" -LE "full|povray-full|fuzz-long|^fuzz$") \
     >"$ASAN_DIR/sanitize-ctest.log" 2>&1
   rc=$?
-  result=$(grep -E 'tests passed|tests failed' "$ASAN_DIR/sanitize-ctest.log" | tail -1)
+  # A test that only ran out of time (ASan costs 2-5x, and a shared machine more) is run again
+  # alone: a timeout is no sanitizer finding, but a second one fails the suite all the same.
+  if [ "$rc" -ne 0 ] && grep -q '\*\*\*Timeout' "$ASAN_DIR/sanitize-ctest.log" &&
+     ! grep -E 'Test +#' "$ASAN_DIR/sanitize-ctest.log" | grep -E '\*\*\*(Failed|Exception)' >/dev/null; then
+    t1=$(date +%s)
+    (cd "$ASAN_DIR" && ctest --output-on-failure --rerun-failed -j 1) >"$ASAN_DIR/sanitize-rerun.log" 2>&1
+    rc=$?
+    summary+=("rerun of the timed-out tests, one at a time: $(grep -E 'tests passed|tests failed' "$ASAN_DIR/sanitize-rerun.log" | tail -1), $(elapsed "$t1") s")
+    cat "$ASAN_DIR/sanitize-rerun.log" >>"$ASAN_DIR/sanitize-ctest.log"
+  fi
+  result=$(grep -E 'tests passed|tests failed' "$ASAN_DIR/sanitize-ctest.log" | head -1)
   reports=$(grep -cE 'ERROR: (AddressSanitizer|LeakSanitizer)|runtime error:' "$ASAN_DIR/sanitize-ctest.log")
   summary+=("ctest under ASan+UBSan: ${result:-no result} ($reports sanitizer reports), $(elapsed "$t0") s")
   if [ "$rc" -ne 0 ]; then
