@@ -9,6 +9,13 @@
 #include "simd.h"
 #include "solid_angle.h"
 
+/* The switch to area sampling (solid_angle.h, pn_sa_switch_to_area): a light whose
+ * area-to-solid-angle Jacobian varies by at most this factor over it, seen from x, is sampled
+ * by area. Set from the crossover measured in docs/sampling.md. */
+#ifndef PN_SA_SWITCH_RATIO
+#define PN_SA_SWITCH_RATIO 1.0
+#endif
+
 /* The solid-angle sampler of one primitive as seen from x (solid_angle.h): prepared once per
  * shading point and light, then sampled and evaluated many times. */
 static inline void sa_prepare_prim(pn_sa_light *L, const pn_prim *p, pn_vec3 x) {
@@ -18,6 +25,7 @@ static inline void sa_prepare_prim(pn_sa_light *L, const pn_prim *p, pn_vec3 x) 
     case PN_PRIM_DISK: pn_sa_prepare_disk(L, x, p->p, p->n, p->r); break;
     case PN_PRIM_SPHERE: pn_sa_prepare_sphere(L, x, p->p, p->r); break;
     }
+    if (PN_SA_SWITCH_RATIO > 1.0) pn_sa_switch_to_area(L, PN_SA_SWITCH_RATIO);
 }
 
 /* Prepared samplers of the single-primitive lights at one shading point, made on first use;
@@ -123,7 +131,7 @@ PN_VECTOR_CLONES static void block_weights(const pn_light_info *li, pn_vec3 nl, 
  * lane of the block is l's), and marks the lanes done. */
 static void sample_lanes_block(const pn_integrator *it, sa_cache *cache, int l, pn_vec3 x, pn_vec3 n, int k0,
                                uint64_t select_key, const double *su, const double *sv, const double *pick,
-                               const int *light_of, unsigned char *done, pn_segment_block *blk) {
+                               const int *light_of, unsigned char *done, pn_segment_block *blk, pn_sample_counts *cnt) {
     const pn_light_info *li = &it->lights.info[l];
     if (li->nprims != 1 || l >= SA_CACHE) return;
     pn_sa_light scratch;
@@ -146,6 +154,7 @@ static void sample_lanes_block(const pn_integrator *it, sa_cache *cache, int l, 
     if (L->kind == PN_SA_DISK)
         for (int i = 0; i < m; ++i) rng[i].key = select_key, rng[i].counter = (uint64_t)(k0 + idx[i]) << 24;
     pn_sa_sample_block(L, m, pu, pv, L->kind == PN_SA_DISK ? rng : NULL, wx, wy, wz, oyx, oyy, oyz, d, pdf);
+    if (pn_sa_uses_fallback(L)) cnt->fallbacks += (uint64_t)m; /* the tiny / near-plane area fallback */
     int mode = it->s.light_sampling != PN_LS_MIS ? 0 : it->s.mis_heuristic == PN_MIS_BALANCE ? 1 : 2;
     block_weights(li, pn_normalize(L->n), n, mode, m, wx, wy, wz, pdf, pp, og);
     for (int i = 0; i < m; ++i) {
@@ -201,10 +210,10 @@ PN_VECTOR_CLONES void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_ve
             /* One light with one primitive: every segment ends on it (shadow_block.h). */
             blk.common_target = per_light && ls->info[ps].nprims == 1 ? ls->info[ps].first_prim : -1;
             if (per_light) {
-                sample_lanes_block(it, &cache, ps, x, n, k0, select_key, su, sv, pick, light_of, done, &blk);
+                sample_lanes_block(it, &cache, ps, x, n, k0, select_key, su, sv, pick, light_of, done, &blk, cnt);
             } else {
                 for (int l = 0; l < ls->n && l < SA_CACHE; ++l)
-                    sample_lanes_block(it, &cache, l, x, n, k0, select_key, su, sv, pick, light_of, done, &blk);
+                    sample_lanes_block(it, &cache, l, x, n, k0, select_key, su, sv, pick, light_of, done, &blk, cnt);
             }
             for (int j = 0; j < blk.n; ++j) {
                 if (done[j]) continue;

@@ -16,6 +16,7 @@
 #define ONE_M PN_ONE_MINUS_EPSILON
 
 bool pn_sa_block_supported(const pn_sa_light *L) {
+    if (L->branch == PN_SA_AREA) return L->kind == PN_SA_TRIANGLE || L->kind == PN_SA_PARALLELOGRAM;
     if (L->branch != PN_SA_SOLID) return false;
     return L->kind == PN_SA_TRIANGLE || L->kind == PN_SA_DISK || (L->kind == PN_SA_PARALLELOGRAM && L->u.para.rect);
 }
@@ -147,6 +148,40 @@ PN_VECTOR_CLONES static void disk_lanes(const pn_sa_light *L, int n, const doubl
     }
 }
 
+/* The area branch (fallback or switch) of a parallelogram (o, e1, e2) or triangle (v0, v1, v2;
+ * Heitz's map, as solid_angle.c's sample_area): the point, its direction and distance, and the
+ * exact solid-angle density of uniform area sampling, dist^2 / (area |cos_y|). */
+PN_VECTOR_CLONES static void area_lanes(const pn_sa_light *L, int n, const double *restrict ux, const double *restrict uy,
+                                        double *restrict wx, double *restrict wy, double *restrict wz,
+                                        double *restrict px, double *restrict py, double *restrict pz,
+                                        double *restrict dist, double *restrict pdf) {
+    const int tri = L->kind == PN_SA_TRIANGLE;
+    /* point = o + s e1 + t e2: parallelogram (s, t) = u; triangle o = v2, e1 = v0 - v2,
+     * e2 = v1 - v2 with (s, t) = Heitz's barycentrics (b0, b1) of (v0, v1). */
+    pn_vec3 o = tri ? L->v[2] : L->v[0];
+    pn_vec3 e1 = tri ? pn_sub(L->v[0], L->v[2]) : L->v[1], e2 = tri ? pn_sub(L->v[1], L->v[2]) : L->v[2];
+    pn_vec3 nl = pn_normalize(L->n);
+    const double ox = o.x, oy = o.y, oz = o.z, ax = e1.x, ay = e1.y, az = e1.z, bx = e2.x, by = e2.y, bz = e2.z;
+    const double xx = L->x.x, xy = L->x.y, xz = L->x.z, nx = nl.x, ny = nl.y, nz = nl.z, ia = 1.0 / L->area;
+    for (int j = 0; j < n; ++j) {
+        double s0 = ux[j], t0 = uy[j];
+        int lower = s0 < t0;
+        double b0 = lower ? 0.5 * s0 : s0 - 0.5 * t0, b1 = lower ? t0 - 0.5 * s0 : 0.5 * t0;
+        double s = tri ? b0 : s0, t = tri ? b1 : t0;
+        double yx = ox + s * ax + t * bx, yy = oy + s * ay + t * by, yz = oz + s * az + t * bz;
+        double dx = yx - xx, dy = yy - xy, dz = yz - xz;
+        double d2 = dx * dx + dy * dy + dz * dz, d = sqrt(d2), id = 1.0 / d;
+        dx *= id, dy *= id, dz *= id;
+        double acy = fabs(nx * dx + ny * dy + nz * dz);
+        double p = ia * d2 / acy;
+        px[j] = yx, py[j] = yy, pz[j] = yz;
+        wx[j] = dx, wy[j] = dy, wz[j] = dz;
+        int ok = (d > 0.0) & (acy > 0.0) & (p < INFINITY);
+        dist[j] = ok ? d : 0.0;
+        pdf[j] = ok ? p : 0.0;
+    }
+}
+
 /* A lane done by the scalar sampler. */
 static void scalar_lane(const pn_sa_light *L, int j, double ux, double uy, pn_rng *rng, double *wx, double *wy,
                         double *wz, double *yx, double *yy, double *yz, double *dist, double *pdf) {
@@ -169,6 +204,10 @@ int pn_sa_sample_block(const pn_sa_light *L, int n, const double *ux, const doub
         const double *u0 = ux + j0, *u1 = uy + j0;
         double *Wx = wx + j0, *Wy = wy + j0, *Wz = wz + j0, *Yx = yx + j0, *Yy = yy + j0, *Yz = yz + j0;
         double *D = dist + j0, *P = pdf + j0;
+        if (L->branch == PN_SA_AREA) {
+            area_lanes(L, m, u0, u1, Wx, Wy, Wz, Yx, Yy, Yz, D, P);
+            continue;
+        }
         if (L->kind == PN_SA_TRIANGLE) {
             pn_vec3 nl = pn_normalize(L->n);
             tri_lanes(&L->u.tri, L->x, L->v[0], nl, m, u0, u1, Wx, Wy, Wz, Yx, Yy, Yz, D, P, 1.0 / L->omega);

@@ -6,7 +6,10 @@
  * points in structure-of-arrays loops the compiler vectorises (simd.h clones), with
  * pn_sa_sincos (sa_math.h) for the trigonometry. Supported: spherical rectangles (Urena et al.
  * 2013), spherical triangles (Arvo 1995), and the first attempt of the disk's rejection from its
- * bounding spherical rectangle. The map is the scalar one, computed with these deviations:
+ * bounding spherical rectangle; and the area branch (the tiny / near-plane fallback, or the switch
+ * of pn_sa_switch_to_area) of triangles (Heitz's map) and parallelograms, with the exact area
+ * density in solid angle, dist^2 / (area |cos_y|). The map is the scalar one, computed with these
+ * deviations:
  *   - sin/cos by pn_sa_sincos instead of libm (<= 2^-52 absolute apart);
  *   - triangle: Arvo's half-angle phi/2 = atan2(Y, X) (spherical_triangle.h) is never formed:
  *     sin and cos of it are Y / |(X, Y)| and X / |(X, Y)|, and the clamp phi/2 <= half arc a-c
@@ -39,7 +42,7 @@
 #include "solid_angle.h"
 
 /* Whether pn_sa_sample_block can sample this prepared light (solid-angle branch of a triangle,
- * a rectangle, or a disk). */
+ * a rectangle, or a disk; area branch of a triangle or a parallelogram). */
 bool pn_sa_block_supported(const pn_sa_light *L);
 
 /* Directions of n pattern points (ux[j], uy[j]) in [0,1)^2 through the prepared light L

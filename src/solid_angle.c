@@ -314,7 +314,7 @@ static int sample_sph_tri(const pn_sa_light *L, const pn_sph_tri *st, pn_vec2 u,
 
 int pn_sa_light_sample(const pn_sa_light *L, pn_vec2 u, pn_rng *rng, pn_sa_sample *res) {
     if (L->branch == PN_SA_NONE) return no_sample(res);
-    if (L->branch == PN_SA_AREA) return sample_area(L, u, true, 1, res);
+    if (L->branch == PN_SA_AREA) return sample_area(L, u, !L->switched, 1, res);
     switch (L->kind) {
     case PN_SA_TRIANGLE:
         return sample_sph_tri(L, &L->u.tri, u, res);
@@ -369,6 +369,44 @@ bool pn_sa_light_invert(const pn_sa_light *L, pn_vec3 w, pn_vec2 *u) {
         return true;
     }
     return false;
+}
+
+/* ---- The switch to area sampling (solid_angle.h) ---- */
+
+double pn_sa_jacobian_ratio(const pn_sa_light *L) {
+    if (L->branch != PN_SA_SOLID || L->kind == PN_SA_SPHERE) return INFINITY;
+    pn_vec3 x = L->x;
+    double rmax2 = 0.0, rmin2;
+    if (L->kind == PN_SA_DISK) {
+        pn_vec3 d = pn_sub(x, L->v[0]);
+        double h = pn_dot(d, L->n), rho = pn_length(pn_madd(d, L->n, -h)); /* foot's offset */
+        double far = rho + L->r, near = fmax(0.0, rho - L->r);
+        rmax2 = h * h + far * far, rmin2 = h * h + near * near;
+    } else if (L->kind == PN_SA_PARALLELOGRAM && L->u.para.rect) {
+        const pn_sph_rect *r = &L->u.para.sr; /* x at the frame's origin */
+        double cx = fmin(fmax(0.0, r->x0), r->x1), cy = fmin(fmax(0.0, r->y0), r->y1);
+        double ax = fmax(fabs(r->x0), fabs(r->x1)), ay = fmax(fabs(r->y0), fabs(r->y1));
+        rmin2 = cx * cx + cy * cy + r->z0 * r->z0;
+        rmax2 = ax * ax + ay * ay + r->z0 * r->z0;
+    } else {
+        pn_vec3 v[4];
+        int nv = 3;
+        if (L->kind == PN_SA_TRIANGLE) v[0] = L->v[0], v[1] = L->v[1], v[2] = L->v[2];
+        else v[0] = L->v[0], v[1] = pn_add(L->v[0], L->v[1]), v[2] = pn_add(v[1], L->v[2]), v[3] = pn_add(L->v[0], L->v[2]), nv = 4;
+        for (int i = 0; i < nv; ++i) rmax2 = fmax(rmax2, pn_length2(pn_sub(v[i], x)));
+        double h = plane_height(x, L->v[0], L->n);
+        rmin2 = h * h;
+    }
+    if (!(rmin2 > 0.0)) return INFINITY;
+    double q = sqrt(rmax2 / rmin2);
+    return q * q * q;
+}
+
+bool pn_sa_switch_to_area(pn_sa_light *L, double max_ratio) {
+    if (!(pn_sa_jacobian_ratio(L) <= max_ratio)) return false;
+    L->branch = PN_SA_AREA;
+    L->switched = true;
+    return true;
 }
 
 /* ---- One-call helpers ---- */

@@ -91,6 +91,7 @@ typedef enum pn_sa_branch {
 typedef struct pn_sa_light {
     pn_sa_kind kind;
     pn_sa_branch branch;
+    bool switched; /* area branch chosen by pn_sa_switch_to_area, not by the fallback rule */
     pn_vec3 x;
     pn_vec3 v[3];  /* triangle: vertices; parallelogram: o, e1, e2; disk: centre, unit normal;
                       sphere: centre */
@@ -122,7 +123,24 @@ double pn_sa_light_pdf(const pn_sa_light *L, pn_vec3 w);
 /* Inverse of the solid-angle branch for triangles and rectangles: the u that pn_sa_light_sample maps
  * to w. False for other lights and branches, or when w misses the light. */
 bool pn_sa_light_invert(const pn_sa_light *L, pn_vec3 w, pn_vec2 *u);
-static inline bool pn_sa_uses_fallback(const pn_sa_light *L) { return L->branch == PN_SA_AREA; }
+static inline bool pn_sa_uses_fallback(const pn_sa_light *L) { return L->branch == PN_SA_AREA && !L->switched; }
+
+/* ---- Switching to area sampling where solid-angle sampling cannot pay (integrators only) ----
+ * Area sampling's weight per unit radiance is cos_x J with J = |cos_y| / r^2, the solid-angle
+ * sampler's is cos_x / pdf: they differ only by J's variation over the light. When
+ * J_max / J_min <= max_ratio the two densities agree to that factor, solid-angle sampling can
+ * remove little variance, and area sampling (several times cheaper) is the more efficient
+ * (docs/sampling.md has the measured crossover). For a planar light J = h / r^3 (h the
+ * distance of x from its plane), so the ratio is (r_max / r_min)^3 with r_max the farthest
+ * vertex (disk: rim point) and r_min the nearest point: exact for rectangles and disks, the
+ * lower bound h for other parallelograms and triangles (the ratio is then over-estimated: the
+ * switch fires less often, never wrongly). Spheres never switch. Applies only to the solid-angle
+ * branch; sets branch = PN_SA_AREA, switched = true, so pn_sa_light_sample and pn_sa_light_pdf
+ * (MIS) both use the exact area density from then on. Returns whether it switched. The rule
+ * reads only (x, light), so it is deterministic per shading point and light. */
+bool pn_sa_switch_to_area(pn_sa_light *L, double max_ratio);
+/* J_max / J_min over the light as bounded above (infinity for a sphere or no solid-angle branch). */
+double pn_sa_jacobian_ratio(const pn_sa_light *L);
 
 /* ---- One-call helpers (prepare + sample / pdf), for callers with one query per point ---- */
 

@@ -316,6 +316,7 @@ static int draw(const pn_sa_light *P, pn_vec2 u, pn_rng *rng, pn_sa_sample *s) {
         pn_sa_sample_block(P, 1, &u.x, &u.y, rng, &wx, &wy, &wz, &yx, &yy, &yz, &d, &p);
         memset(s, 0, sizeof *s);
         s->w = pn_v3(wx, wy, wz), s->y = pn_v3(yx, yy, yz), s->dist = d, s->pdf = p, s->tries = 1;
+        s->used_fallback = pn_sa_uses_fallback(P);
         return p > 0.0;
     }
 #endif
@@ -442,8 +443,9 @@ static void check_consistency(const config *cf) {
         pn_rng rej2 = rej2_state;
         assert_int_equal(pn_sa_light_sample(&P, u, &rej2, &s2), 1);
 #ifdef PN_SA_TEST_BLOCK
-        /* The block sampler computes the scalar map with other rounding: the same point. */
-        if (pn_length(pn_sub(s2.y, s.y)) > 1e-9 * (size + s.dist) || !(fabs(s2.pdf - s.pdf) <= 1e-12 * s.pdf))
+        /* The block sampler computes the scalar map with other rounding: the same point, and the
+         * same pdf to the conditioning of the area density near the plane (rounding_tol). */
+        if (pn_length(pn_sub(s2.y, s.y)) > 1e-9 * (size + s.dist) || !(fabs(s2.pdf - s.pdf) <= ptol * s.pdf))
             fail_msg("%s: block sample (%.17g %.17g %.17g) pdf %.17g, scalar (%.17g %.17g %.17g) pdf %.17g", cf->name,
                      s.y.x, s.y.y, s.y.z, s.pdf, s2.y.x, s2.y.y, s2.y.z, s2.pdf);
 #else
@@ -744,6 +746,64 @@ static void test_fallback_switch(void **state) {
     assert_true(s.pdf == 0.0);
 }
 
+/* The switch to area sampling (pn_sa_switch_to_area): the Jacobian ratio it reads is an upper
+ * bound of J_max / J_min (J = |cos_y| / r^2) found by brute force on a 201 x 201 grid over the
+ * light, and a tight one (within 5 %) for rectangles and disks; the switch fires exactly when
+ * the ratio is within the limit; a switched light samples and evaluates the exact area density
+ * (pdf(w) = the sampler's pdf) and is not counted as a fallback. */
+static void test_area_switch(void **state) {
+    (void)state;
+    config cfs[64];
+    int n = build_configs(cfs);
+    int tested = 0;
+    for (int i = 0; i < n; ++i) {
+        const config *cf = &cfs[i];
+        if (cf->fallback || cf->L.k == L_SPHERE) continue;
+        pn_sa_light P;
+        prepare(cf, &P);
+        double ratio = pn_sa_jacobian_ratio(&P);
+        pn_vec3 o, ax, ay, nl = light_normal(&cf->L);
+        light_frame(&cf->L, &o, &ax, &ay);
+        double jmin = INFINITY, jmax = 0.0, lo = cf->L.k == L_DISK ? -1.0 : 0.0;
+        enum { G = 200 };
+        for (int a = 0; a <= G; ++a)
+            for (int b = 0; b <= G; ++b) {
+                double u = lo + (1.0 - lo) * a / G, v = lo + (1.0 - lo) * b / G;
+                if ((cf->L.k == L_TRI && u + v > 1.0) || (cf->L.k == L_DISK && u * u + v * v > 1.0)) continue;
+                pn_vec3 d = pn_sub(pn_add(o, pn_add(pn_scale(ax, u), pn_scale(ay, v))), cf->x);
+                double r2 = pn_length2(d), j = fabs(pn_dot(nl, d)) / (r2 * sqrt(r2));
+                jmin = fmin(jmin, j), jmax = fmax(jmax, j);
+            }
+        double brute = jmax / jmin;
+        /* Tight where the grid resolves the nearest point (not from just above the light). */
+        double h = fabs(pn_dot(nl, pn_sub(cf->x, cf->L.a)));
+        bool tight = (cf->L.k == L_DISK || (cf->L.k == L_PARA && fabs(pn_dot(cf->L.b, cf->L.c)) < 1e-12)) &&
+                     h > 0.05 * light_size(&cf->L);
+        if (!(ratio >= brute * (1.0 - 1e-9))) fail_msg("%s: ratio %.17g below the brute-force %.17g", cf->name, ratio, brute);
+        if (tight && !(ratio <= brute * 1.05)) fail_msg("%s: ratio %.6g not tight (brute force %.6g)", cf->name, ratio, brute);
+        pn_sa_light Q = P;
+        assert_false(pn_sa_switch_to_area(&Q, ratio * 0.99));
+        assert_int_equal(Q.branch, PN_SA_SOLID);
+        assert_true(pn_sa_switch_to_area(&Q, ratio * 1.01));
+        assert_int_equal(Q.branch, PN_SA_AREA);
+        assert_false(pn_sa_uses_fallback(&Q));
+        pn_rng rng = pn_rng_make(pn_rng_key(41, (uint64_t)i, 0));
+        for (int k = 0; k < 2000; ++k) {
+            pn_sa_sample smp;
+            pn_vec2 u = pn_v2(pn_rng_next(&rng), pn_rng_next(&rng));
+            assert_true(draw(&Q, u, &rng, &smp));
+            assert_false(smp.used_fallback);
+            double p = pn_sa_light_pdf(&Q, smp.w);
+            double area_p = smp.dist * smp.dist / (light_area(&cf->L) * fabs(pn_dot(nl, smp.w)));
+            if (!(fabs(p - smp.pdf) <= rounding_tol(cf) * smp.pdf && fabs(area_p - smp.pdf) <= 1e-9 * smp.pdf))
+                fail_msg("%s: switched sample pdf %.17g, pdf() %.17g, area density %.17g", cf->name, smp.pdf, p, area_p);
+        }
+        ++tested;
+    }
+    printf("  switch tested on %d configurations\n", tested);
+    assert_true(tested >= 10);
+}
+
 static void test_disk_acceptance(void **state) {
     (void)state;
     /* Expected tries 1 / acceptance with acceptance in [pi/4, 1): mean <= 4/pi (+3 % for noise,
@@ -779,6 +839,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_chi2_rejects_inconsistent_fallback),
         cmocka_unit_test(test_inverse_round_trip),
         cmocka_unit_test(test_fallback_switch),
+        cmocka_unit_test(test_area_switch),
         cmocka_unit_test(test_disk_acceptance),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
