@@ -71,7 +71,19 @@ PN_VECTOR_CLONES void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t se
  * 0 < t_seg, so the tests of planar_block_kind become, division-free:
  *   0 < t_seg < 1 and |num - D| > eps   <=>   D' > |num| + eps
  *   0 <= u <= 1                         <=>   0 <= U' <= D'   (and so on per kind). */
-static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim *p, pn_vec3 x, const pn_fan *f, int n,
+typedef struct fan_box { double s0, s1, t0, t1; } fan_box; /* the range of the block's (s, t) */
+
+/* True when f0 + s f1 + t f2 < 0 over the whole box (a linear function's largest value is at a
+ * corner), by a margin far above the rounding of its per-sample evaluation: a test that needs
+ * f >= 0 then fails for every segment, and skipping the loop changes no decision. */
+static inline bool box_negative(const fan_box *b, double f0, double f1, double f2) {
+    double hi = f0 + fmax(f1 * b->s0, f1 * b->s1) + fmax(f2 * b->t0, f2 * b->t1);
+    double mag = fabs(f0) + fabs(f1) * fmax(fabs(b->s0), fabs(b->s1)) + fabs(f2) * fmax(fabs(b->t0), fabs(b->t1));
+    return hi < -1e-9 * mag;
+}
+
+static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim *p, pn_vec3 x, const pn_fan *f,
+                                                                  const fan_box *box, int n,
                                                                   const double *restrict s, const double *restrict t,
                                                                   double *restrict g, const int kind) {
     double num = pn_dot(p->n, pn_sub(p->p, x));
@@ -100,6 +112,23 @@ static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim 
     }
     const double u0 = c[0][0], u1 = c[0][1], u2 = c[0][2], v0 = c[1][0], v1 = c[1][1], v2 = c[1][2];
     const double w0 = c[2][0], w1 = c[2][1], w2 = c[2][2], r2 = p->r * p->r;
+    /* Culling: most occluders miss the whole fan of a shading point (it does not cross their
+     * plane, or passes beside one of their edges), which one linear condition shows over the
+     * box; the disk by |Q'_i| <= r D', necessary for its |Q'| <= r D'. */
+    if (box_negative(box, D0 - dmin, D1, D2)) return;
+    if (kind == 0 && (box_negative(box, u0, u1, u2) || box_negative(box, v0, v1, v2) ||
+                      box_negative(box, D0 - u0, D1 - u1, D2 - u2) || box_negative(box, D0 - v0, D1 - v1, D2 - v2)))
+        return;
+    if (kind == 1 && (box_negative(box, u0, u1, u2) || box_negative(box, v0, v1, v2) ||
+                      box_negative(box, D0 - u0 - v0, D1 - u1 - v1, D2 - u2 - v2)))
+        return;
+    if (kind == 2) {
+        const double r = p->r;
+        for (int k = 0; k < 3; ++k)
+            if (box_negative(box, r * D0 - c[k][0], r * D1 - c[k][1], r * D2 - c[k][2]) ||
+                box_negative(box, r * D0 + c[k][0], r * D1 + c[k][1], r * D2 + c[k][2]))
+                return;
+    }
     for (int j = 0; j < n; ++j) {
         double D = D0 + s[j] * D1 + t[j] * D2;
         double U = u0 + s[j] * u1 + t[j] * u2, V = v0 + s[j] * v1 + t[j] * v2;
@@ -135,15 +164,21 @@ PN_VECTOR_CLONES void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self,
         for (int j = 0; j < n; ++j) g[j] = blocked[j] ? 0.0 : g[j];
         return;
     }
+    if (n <= 0) return;
+    fan_box box = {s[0], s[0], t[0], t[0]};
+    for (int j = 1; j < n; ++j) {
+        box.s0 = s[j] < box.s0 ? s[j] : box.s0, box.s1 = s[j] > box.s1 ? s[j] : box.s1;
+        box.t0 = t[j] < box.t0 ? t[j] : box.t0, box.t1 = t[j] > box.t1 ? t[j] : box.t1;
+    }
     const pn_prim *prims = pn_world_prims(w);
     size_t np = pn_world_prim_count(w);
     for (size_t i = 0; i < np; ++i) {
         if ((int32_t)i == self || (int32_t)i == fan->target) continue;
         const pn_prim *p = &prims[i];
         switch (p->type) {
-        case PN_PRIM_PARALLELOGRAM: fan_planar_kind(p, x, fan, n, s, t, g, 0); break;
-        case PN_PRIM_TRIANGLE: fan_planar_kind(p, x, fan, n, s, t, g, 1); break;
-        case PN_PRIM_DISK: fan_planar_kind(p, x, fan, n, s, t, g, 2); break;
+        case PN_PRIM_PARALLELOGRAM: fan_planar_kind(p, x, fan, &box, n, s, t, g, 0); break;
+        case PN_PRIM_TRIANGLE: fan_planar_kind(p, x, fan, &box, n, s, t, g, 1); break;
+        case PN_PRIM_DISK: fan_planar_kind(p, x, fan, &box, n, s, t, g, 2); break;
         case PN_PRIM_SPHERE:
             for (int j = 0; j < n; ++j) {
                 if (g[j] == 0.0) continue;
