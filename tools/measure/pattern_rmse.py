@@ -6,7 +6,10 @@ For one scene: the analytic reference at the given resolution (`penumbra referen
 reference is exactly the expectation of each pixel), compared with `penumbra compare --mode
 analytic`; the figure is sqrt(relMSE) (relMSE as defined in docs/compare.md: mean over pixels of
 squared error over reference squared, with a floor). Several seeds are averaged (mean relMSE).
-Prints a markdown table; --json writes the rows.
+Prints a markdown table with the least-squares slope of log(rel. RMSE) against log(shadow rays)
+per estimator x pattern (about -0.5 for independent sampling; steeper for stratified / QMC
+where the integrand is smooth, tending back to -0.5 as visibility edges dominate); --json writes
+the rows.
 
     tools/measure/pattern_rmse.py --bin build/bin/penumbra scenes/two_lights.json
 """
@@ -66,12 +69,21 @@ def main():
                 rows.append({"scene": name, "estimator": est, "pattern": pat, "rays": rays,
                              "rel_rmse": math.sqrt(m), "cpu_s": sum(v[1] for v in vals) / len(vals)})
     print(f"{name}, {a.resolution}, pixel centres, mean relMSE over {a.seeds} seeds\n")
-    print("| estimator | pattern | " + " | ".join(f"rel. RMSE @{r}" for r in a.rays.split(",")) + " |")
-    print("|---|---|" + "---|" * len(a.rays.split(",")))
+    print("| estimator | pattern | " + " | ".join(f"rel. RMSE @{r}" for r in a.rays.split(",")) +
+          " | log-log slope |")
+    print("|---|---|" + "---|" * len(a.rays.split(",")) + "---|")
     for est in a.estimators.split(","):
         for pat in a.patterns.split(","):
-            vals = [r["rel_rmse"] for r in rows if r["estimator"] == est and r["pattern"] == pat]
-            print(f"| {est} | {pat} | " + " | ".join(f"{v:.4g}" for v in vals) + " |")
+            sel = [r for r in rows if r["estimator"] == est and r["pattern"] == pat]
+            xs = [math.log(r["rays"]) for r in sel]
+            ys = [math.log(r["rel_rmse"]) for r in sel]
+            mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+            sxx = sum((x - mx) ** 2 for x in xs)
+            slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else float("nan")
+            for r in sel:
+                r["slope"] = slope
+            print(f"| {est} | {pat} | " + " | ".join(f"{r['rel_rmse']:.4g}" for r in sel) +
+                  f" | {slope:.2f} |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=1)
