@@ -29,6 +29,7 @@ static bool area_fan(const pn_integrator *it, const area_pass *pass, pn_vec3 x, 
     const pn_prim *p = &pn_world_prims(it->world)[li->first_prim];
     if (p->type != PN_PRIM_PARALLELOGRAM) return false;
     fan->o = p->p, fan->e1 = p->a, fan->e2 = p->b, fan->target = li->first_prim;
+    fan->s0 = fan->t0 = 0.0, fan->s1 = fan->t1 = 1.0; /* pattern points lie in [0,1)^2 */
     double cy = pn_dot(p->n, pn_sub(x, p->p));
     double acy = cy < 0.0 && li->light->two_sided ? -cy : cy; /* |cos_y| for two-sided lights */
     *c = acy * (li->area / pass->pick);                       /* times 1 / (pdf_A pick) */

@@ -1,5 +1,6 @@
 #include "shadow_block.h"
 
+#include <assert.h>
 #include <math.h>
 
 #include "intersect.h"
@@ -71,7 +72,7 @@ PN_VECTOR_CLONES void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t se
  * 0 < t_seg, so the tests of planar_block_kind become, division-free:
  *   0 < t_seg < 1 and |num - D| > eps   <=>   D' > |num| + eps
  *   0 <= u <= 1                         <=>   0 <= U' <= D'   (and so on per kind). */
-typedef struct fan_box { double s0, s1, t0, t1; } fan_box; /* the range of the block's (s, t) */
+typedef struct fan_box { double s0, s1, t0, t1; } fan_box; /* contains every (s_j, t_j) of the block */
 
 /* True when f0 + s f1 + t f2 < 0 over the whole box (a linear function's largest value is at a
  * corner), by a margin far above the rounding of its per-sample evaluation: a test that needs
@@ -164,12 +165,10 @@ PN_VECTOR_CLONES void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self,
         for (int j = 0; j < n; ++j) g[j] = blocked[j] ? 0.0 : g[j];
         return;
     }
-    if (n <= 0) return;
-    fan_box box = {s[0], s[0], t[0], t[0]};
-    for (int j = 1; j < n; ++j) {
-        box.s0 = s[j] < box.s0 ? s[j] : box.s0, box.s1 = s[j] > box.s1 ? s[j] : box.s1;
-        box.t0 = t[j] < box.t0 ? t[j] : box.t0, box.t1 = t[j] > box.t1 ? t[j] : box.t1;
-    }
+    const fan_box box = {fan->s0, fan->s1, fan->t0, fan->t1};
+#ifndef NDEBUG
+    for (int j = 0; j < n; ++j) assert(s[j] >= box.s0 && s[j] <= box.s1 && t[j] >= box.t0 && t[j] <= box.t1);
+#endif
     const pn_prim *prims = pn_world_prims(w);
     size_t np = pn_world_prim_count(w);
     for (size_t i = 0; i < np; ++i) {

@@ -34,6 +34,9 @@ typedef struct pn_segment_block {
 typedef struct pn_fan {
     pn_vec3 o, e1, e2;
     int32_t target;
+    /* A box that contains every (s_j, t_j), e.g. [0,1]^2 for pattern points: an occluder whose
+     * conditions fail over the whole box is skipped for the block (checked in debug builds). */
+    double s0, s1, t0, t1;
 } pn_fan;
 
 /* Sets g[j] = 0 for every blocked segment j < n (n <= PN_BLOCK) of the fan; segments with

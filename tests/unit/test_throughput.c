@@ -219,6 +219,7 @@ static void test_fan_matches_exact(void **st) {
         fan.e1 = pn_v3(0.5 + pn_rng_next(&r), 0.3 * pn_rng_next(&r) - 0.15, 0.4 * pn_rng_next(&r) - 0.2);
         fan.e2 = pn_v3(0.3 * pn_rng_next(&r) - 0.15, 0.5 + pn_rng_next(&r), 0.4 * pn_rng_next(&r) - 0.2);
         fan.target = -1;
+        fan.s0 = fan.t0 = 0.0, fan.s1 = fan.t1 = 1.0;
         int n = 1 + trial % PN_BLOCK;
         double u[PN_BLOCK], v[PN_BLOCK], g[PN_BLOCK];
         for (int j = 0; j < n; ++j) u[j] = pn_rng_next(&r), v[j] = pn_rng_next(&r), g[j] = 1.0;
