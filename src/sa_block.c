@@ -41,12 +41,17 @@ PN_VECTOR_CLONES static void rect_lanes(const pn_sph_rect *r, int n, const doubl
         double dd2 = xu * xu + z0 * z0;
         double h0 = y0 / sqrt(dd2 + y0 * y0), h1 = y1 / sqrt(dd2 + y1 * y1);
         /* spherical_rect.c's condition estimate (|au| / S + (|cau b0| + |b1|) / |num| + 1 / omc2)
-         * eps <= 1e-13 holds when each term is within a third of it: a lane that fails this
-         * division-free test goes to the scalar code, which applies the exact test (and its
-         * Newton step where that asks for it), so the block never serves a lane the scalar
-         * code would have polished. */
-        const double lim = 1e-13 / 3.0 * 0x1p52;
-        newton[j] = !((fabs(au) <= lim * S) & (fabs(cau * b0) + fabs(b1) <= lim * fabs(num)) & (1.0 <= lim * omc2));
+         * eps asks for a Newton step above 1e-13. Its last two terms are cancellations in xu
+         * (x near the plane beside the rectangle): a lane goes to the scalar code (exact test,
+         * Newton step) unless each is within a third of the threshold (a division-free
+         * sufficient test). The first term is the resolution of u0 by au = u0 S + k, whatever
+         * the geometry: for a small light (S < 2 pi / 450 sr) it exceeds 1e-13 in every lane
+         * although nothing cancels. The block accepts it up to 1e-10, i.e. it samples the exact
+         * map at a u0 within 1e-10 of the given one: a staircase of double spacing, which moves
+         * no probability mass beyond 1e-10 in u (the pdf is unchanged at any resolvable
+         * scale), and a point within ~1e-10 of the light's size of the scalar one. */
+        const double lim = 1e-13 / 3.0 * 0x1p52, lim_u = 1e-10 * 0x1p52;
+        newton[j] = !((fabs(au) <= lim_u * S) & (fabs(cau * b0) + fabs(b1) <= lim * fabs(num)) & (1.0 <= lim * omc2));
         double hv = h0 + uy[j] * (h1 - h0), hv2 = hv * hv;
         double yv = hv2 < 1.0 ? hv * sqrt(dd2 / (1.0 - hv2)) : (hv > 0.0 ? y1 : y0);
         yv = yv >= y0 ? yv : y0;
