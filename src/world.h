@@ -49,7 +49,10 @@ typedef struct pn_hit {
 typedef struct pn_world pn_world;
 
 /* Visibility back-end for shadow-segment queries (issue 9). AUTO chooses per scene: brute force
- * for few primitives, the BVH (or Embree, where built with it and faster) for many. */
+ * (shadow_block.c's vectorised block test) up to 48 primitives, beyond that Embree (our BVH in a
+ * build without Embree): measured crossover ~50 primitives; on the 99,840-triangle benchmark
+ * Embree is ~2.5x faster than our BVH (world.c, README). Every back-end decides in double with
+ * the same rules; Embree's only documented deviation is visibility_embree.h's float misses. */
 typedef enum pn_visibility { PN_VIS_AUTO, PN_VIS_BRUTE_FORCE, PN_VIS_BVH, PN_VIS_EMBREE } pn_visibility;
 /* Parses "auto", "brute-force", "bvh", "embree"; returns -1 for anything else. */
 int pn_visibility_parse(const char *s, pn_visibility *out);
@@ -63,7 +66,8 @@ void pn_world_free(pn_world *w);
 
 size_t pn_world_prim_count(const pn_world *w);
 const pn_prim *pn_world_prims(const pn_world *w);
-/* True when queries go through the BVH; false for small scenes tested by brute force. */
+/* True when first-hit queries (and exact segment queries) go through our BVH; false for small
+ * scenes (<= 8 primitives) and --visibility brute-force, tested by a flat loop. */
 bool pn_world_uses_bvh(const pn_world *w);
 /* Scene scale: the diagonal of the bounding box of all primitives (for relative tolerances). */
 double pn_world_scale(const pn_world *w);
@@ -74,13 +78,15 @@ bool pn_world_intersect(const pn_world *w, pn_vec3 org, pn_vec3 dir, double tmin
                         int32_t skip, bool camera_ray, pn_hit *hit);
 
 /* True when the open segment org + t*(to-org), t in (0, 1), is blocked by a primitive other
- * than skip0 and skip1 (-1: none). */
+ * than skip0 and skip1 (-1: none). Through Embree when that is the back-end, else our BVH or
+ * the flat loop. */
 bool pn_world_occluded(const pn_world *w, pn_vec3 org, pn_vec3 to, int32_t skip0, int32_t skip1);
 
 /* Many segments from one origin (a block of shadow rays of one shading point, structure of
  * arrays): blocked[j] = 1 when segment org -> y[j] is blocked by a primitive other than self and
- * target[j]; segments with g[j] == 0 are not tested (blocked[j] = 0). Back-end queries (BVH,
- * Embree packets); shadow_block.h handles brute-force scenes itself. */
+ * target[j]; segments with g[j] == 0 are not tested (blocked[j] = 0). Back-end queries (BVH
+ * one segment at a time, Embree in rtcOccluded16 packets); shadow_block.h handles brute-force
+ * scenes itself. Thread-safe. */
 void pn_world_occluded_segments(const pn_world *w, pn_vec3 org, int32_t self, int n, const double *yx,
                                 const double *yy, const double *yz, const int32_t *target, const double *g,
                                 unsigned char *blocked);
