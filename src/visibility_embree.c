@@ -274,8 +274,12 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
         for (int j = 0; j < np * PACKET; ++j) {
             int k = j / PACKET, l = j % PACKET, s = base + j;
             struct RTCRay16 *rk = &r[k];
+            /* Inactive lanes get defined values too: Embree loads whole packets. */
             valid[k][l] = 0;
-            rk->tfar[l] = 0.0f;
+            rk->org_x[l] = rk->org_y[l] = rk->org_z[l] = rk->dir_x[l] = rk->dir_y[l] = 0.0f;
+            rk->dir_z[l] = 1.0f;
+            rk->tnear[l] = rk->tfar[l] = rk->time[l] = 0.0f;
+            rk->mask[l] = rk->id[l] = rk->flags[l] = 0;
             if (j >= m || g[s] == 0.0) continue;
             pn_vec3 d = pn_sub(pn_v3(yx[s], yy[s], yz[s]), org);
             double len = pn_length(d);
