@@ -60,6 +60,9 @@ if [ "$TESTS" -eq 1 ]; then
   # mistakes for an ordinary failure status; strict_string_checks: catch unterminated strings.
   export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}
   export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+  # The bad-input table's per-case time limits (e.g. 5 s for "refused at once") scale with the
+  # build: ASan binaries start 3-5x slower (penumbra compare: 0.8 s -> 3.5 s here).
+  export PN_TIMEOUT_SCALE=${PN_TIMEOUT_SCALE:-4}
   (cd "$ASAN_DIR" && ctest --output-on-failure -j "$JOBS" -LE "full|povray-full|fuzz-long|^fuzz$") \
     >"$ASAN_DIR/sanitize-ctest.log" 2>&1
   rc=$?

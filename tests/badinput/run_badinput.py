@@ -54,7 +54,9 @@ class Case:
         self.leaves = d.get("leaves", [])
         self.requires = d.get("requires")
         self.known_bug = d.get("known_bug")
-        self.timeout = float(d.get("timeout", 60))
+        # PN_TIMEOUT_SCALE: tools/sanitize.sh sets it for the ASan build, whose binaries start
+        # and run 3-5x slower; a limit is about this build's speed, not the wall clock's.
+        self.timeout = float(d.get("timeout", 60)) * float(os.environ.get("PN_TIMEOUT_SCALE", "1"))
         re.compile(self.message)
 
 
