@@ -1,11 +1,41 @@
+#define _GNU_SOURCE
 #include "image.h"
 
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
+
+#define HUGE_PAGE ((size_t)2 << 20)
 
 size_t pn_image_plane_floats(const pn_image *img) {
     return (size_t)img->width * (size_t)img->height * 3u;
+}
+
+/* The mapping length of a plane: whole huge pages. */
+static size_t map_len(size_t bytes) { return (bytes + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1); }
+
+/* A zeroed plane of `bytes` bytes at a 2 MiB boundary, or NULL. Anonymous mappings are zero
+ * filled by the kernel on first touch (no pre-faulting); the over-mapped head and tail are cut
+ * off so the plane starts on a huge-page boundary, which THP needs. MADV_HUGEPAGE failing (THP
+ * "never", old kernels) is harmless: the plane is then made of small pages. */
+static float *map_plane(size_t bytes) {
+    size_t len = map_len(bytes);
+    char *p = mmap(NULL, len + HUGE_PAGE, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) return NULL;
+    size_t head = (HUGE_PAGE - ((uintptr_t)p & (HUGE_PAGE - 1))) & (HUGE_PAGE - 1);
+    if (head) munmap(p, head);
+    if (HUGE_PAGE - head) munmap(p + head + len, HUGE_PAGE - head);
+#ifdef MADV_HUGEPAGE
+    (void)madvise(p + head, len, MADV_HUGEPAGE);
+#endif
+    return (float *)(p + head);
+}
+
+static void free_plane(float *p, size_t bytes, bool mapped) {
+    if (!p) return;
+    if (mapped) munmap(p, map_len(bytes));
+    else free(p);
 }
 
 int pn_image_alloc(pn_image *img, int width, int height, bool with_var, pn_error *err) {
@@ -27,11 +57,24 @@ int pn_image_alloc(pn_image *img, int width, int height, bool with_var, pn_error
     if (bytes > SIZE_MAX / 2)
         return pn_error_set(err, PN_EXIT_BAD_INPUT, "image %dx%d: byte count overflows", width,
                             height);
-    float *rgb = calloc((size_t)pixels * 3u, sizeof(float));
-    float *var = with_var ? calloc((size_t)pixels * 3u, sizeof(float)) : NULL;
+    float *rgb = NULL, *var = NULL;
+    bool mapped = false;
+    if ((size_t)bytes >= PN_IMAGE_HUGE_MIN) {
+        rgb = map_plane((size_t)bytes);
+        var = with_var && rgb ? map_plane((size_t)bytes) : NULL;
+        mapped = rgb && (var || !with_var);
+        if (!mapped) {
+            free_plane(rgb, (size_t)bytes, true);
+            rgb = NULL;
+        }
+    }
+    if (!mapped) {
+        rgb = calloc((size_t)pixels * 3u, sizeof(float));
+        var = with_var ? calloc((size_t)pixels * 3u, sizeof(float)) : NULL;
+    }
     if (!rgb || (with_var && !var)) {
-        free(rgb);
-        free(var);
+        free_plane(rgb, (size_t)bytes, mapped);
+        free_plane(var, (size_t)bytes, mapped);
         return pn_error_set(err, PN_EXIT_RUNTIME, "image %dx%d: out of memory (%llu bytes)",
                             width, height,
                             (unsigned long long)(bytes * (with_var ? 2u : 1u)));
@@ -40,12 +83,14 @@ int pn_image_alloc(pn_image *img, int width, int height, bool with_var, pn_error
     img->height = height;
     img->rgb = rgb;
     img->var = var;
+    img->mapped = mapped;
     return 0;
 }
 
 void pn_image_free(pn_image *img) {
     if (!img) return;
-    free(img->rgb);
-    free(img->var);
+    size_t bytes = pn_image_plane_floats(img) * sizeof(float);
+    free_plane(img->rgb, bytes, img->mapped);
+    free_plane(img->var, bytes, img->mapped);
     memset(img, 0, sizeof *img);
 }

@@ -17,14 +17,20 @@
  * small enough that a hostile file header cannot make a reader allocate gigabytes. */
 #define PN_IMAGE_MAX_DIM 16384
 #define PN_IMAGE_MAX_PIXELS (1u << 26)
+#define PN_IMAGE_HUGE_MIN ((size_t)1 << 20)
 
 typedef struct pn_image {
     int width, height;
     float *rgb; /* width * height * 3, interleaved RGB, row 0 = top */
     float *var; /* NULL, or same layout as rgb: variance of each pixel estimate */
+    bool mapped; /* planes from pn_image_alloc's page mappings (pn_image_free unmaps them) */
 } pn_image;
 
-/* Allocates a zero-filled image (and a zero-filled variance plane when with_var). Sizes that are
+/* Allocates a zero-filled image (and a zero-filled variance plane when with_var). Planes of at
+ * least PN_IMAGE_HUGE_MIN bytes are fresh anonymous mappings aligned to 2 MiB and marked for
+ * transparent huge pages (falling back to calloc when mmap fails): their first touch then costs
+ * one fault per 2 MiB instead of one per 4 KiB page. Nothing is pre-faulted here, so the render
+ * that first writes the planes still pays (and measures) that cost. Sizes that are
  * not positive, exceed the limits above or whose byte count would overflow are refused with
  * PN_EXIT_BAD_INPUT; an allocation failure is PN_EXIT_RUNTIME. On failure *img is left empty
  * (safe to pass to pn_image_free). */

@@ -46,6 +46,8 @@ typedef struct job {
     atomic_uint_fast64_t bad_samples, bad_pixels;
     atomic_int_fast64_t first_bad;
     int64_t plant;        /* pixel (probe) that gets a planted NaN sample, or -1 */
+    uint64_t seed_hash;   /* the seed stage of every stream key (rng.h), hashed once */
+    pn_pattern_gen shadow_pat, eye_pat; /* shapes set up once; each stream re-keys a copy */
     unsigned char *done;  /* done[item] = 1 once the item is finished (each written by one thread) */
     pn_progress progress;
 } job;
@@ -78,86 +80,107 @@ static void job_add_counts(job *jb, const tile_counts *tc) {
     }
 }
 
-static inline uint64_t stream_key(const pn_render_settings *s, uint64_t pixel, int eye, int purpose) {
-    return pn_rng_key(s->seed, s->fixed_pattern ? PN_FIXED_PIXEL : pixel, ((uint64_t)eye << 2) | (uint64_t)purpose);
+/* The pixel stage of the pixel's stream keys (rng.h), shared by all its streams; the seed stage
+ * is hashed once per render. A fixed pattern uses one pseudo-pixel for every pixel. */
+static inline uint64_t pixel_hash(const job *jb, uint64_t pixel) {
+    return pn_rng_key_b(jb->seed_hash, jb->it->s.fixed_pattern ? PN_FIXED_PIXEL : pixel);
+}
+
+static inline uint64_t stream_key(uint64_t ph, int eye, int purpose) {
+    return pn_rng_key_c(ph, ((uint64_t)eye << 2) | (uint64_t)purpose);
 }
 
 /* Samples of eye ray `e` at a shading point: the shadow pattern and light-choice stream. */
-static void shade(const pn_integrator *it, uint64_t pixel, int e, pn_vec3 x, pn_vec3 n, int32_t self,
-                  const double scale[3], pn_accum3 *acc, pn_sample_counts *cnt) {
-    const pn_render_settings *s = &it->s;
-    pn_pattern_gen g;
-    pn_pattern_init(&g, s->pattern, s->shadow_rays, stream_key(s, pixel, e, PN_STREAM_SHADOW), !s->fixed_pattern);
-    pn_integrator_sample(it, x, n, self, &g, stream_key(s, pixel, e, PN_STREAM_SELECT), scale, acc, cnt);
+static void shade(const job *jb, uint64_t ph, int e, pn_vec3 x, pn_vec3 n, int32_t self, const double scale[3],
+                  pn_accum3 *acc, pn_sample_counts *cnt) {
+    const pn_integrator *it = jb->it;
+    pn_pattern_gen g = jb->shadow_pat;
+    pn_pattern_rekey(&g, stream_key(ph, e, PN_STREAM_SHADOW), !it->s.fixed_pattern);
+    pn_integrator_sample(it, x, n, self, &g, stream_key(ph, e, PN_STREAM_SELECT), scale, acc, cnt);
 }
 
-static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
+/* The shadow samples of eye ray e of pixel (i, j) through film position (px, py), into *eye. */
+static void trace_eye(job *jb, uint64_t pixel, uint64_t ph, int e, double px, double py, pn_accum3 *eye,
+                      tile_counts *tc) {
     const pn_integrator *it = jb->it;
     const pn_render_settings *s = &it->s;
     const pn_scene *scene = it->scene;
-    uint64_t pixel = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i;
-    bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
-    pn_pattern_gen eg;
-    pn_pattern_init(&eg, s->pattern, s->spp, stream_key(s, pixel, 0, PN_STREAM_EYE), !s->fixed_pattern);
-    pn_accum3 pooled, replicas;
-    pn_accum3_reset(&pooled);
-    pn_accum3_reset(&replicas);
-    for (int e = 0; e < s->spp; ++e) {
-        double px = i + 0.5, py = j + 0.5;
-        if (jittered) {
-            pn_vec2 u = pn_pattern_point(&eg, e);
-            px = i + u.x, py = j + u.y;
-        }
-        pn_vec3 org, dir;
-        pn_camera_ray(&jb->cam, px, py, &org, &dir);
-        ++tc->eye;
-        pn_accum3 eye;
-        pn_accum3_reset(&eye);
-        pn_hit h;
-        double value[3] = {0.0, 0.0, 0.0};
-        if (!pn_world_intersect(it->world, org, dir, 0.0, INFINITY, -1, true, &h)) {
-            pn_accum3_add_constant(&eye, value, (uint64_t)s->shadow_rays);
+    pn_vec3 org, dir;
+    pn_camera_ray(&jb->cam, px, py, &org, &dir);
+    ++tc->eye;
+    pn_accum3_reset(eye);
+    pn_hit h;
+    double value[3] = {0.0, 0.0, 0.0};
+    if (!pn_world_intersect(it->world, org, dir, 0.0, INFINITY, -1, true, &h)) {
+        pn_accum3_add_constant(eye, value, (uint64_t)s->shadow_rays);
+    } else {
+        const pn_prim *p = &pn_world_prims(it->world)[h.prim];
+        double cos_v = -pn_dot(h.n, dir);
+        if (p->light >= 0) {
+            /* Lights have no albedo: the camera sees their emission, or black from behind. */
+            const pn_light *l = &scene->lights[p->light];
+            double f = pn_light_emission_factor(l, p->type == PN_PRIM_SPHERE, cos_v);
+            for (int c = 0; c < 3; ++c) value[c] = l->radiance[c] * f;
+            pn_accum3_add_constant(eye, value, (uint64_t)s->shadow_rays);
         } else {
-            const pn_prim *p = &pn_world_prims(it->world)[h.prim];
-            double cos_v = -pn_dot(h.n, dir);
-            if (p->light >= 0) {
-                /* Lights have no albedo: the camera sees their emission, or black from behind. */
-                const pn_light *l = &scene->lights[p->light];
-                double f = pn_light_emission_factor(l, p->type == PN_PRIM_SPHERE, cos_v);
-                for (int c = 0; c < 3; ++c) value[c] = l->radiance[c] * f;
-                pn_accum3_add_constant(&eye, value, (uint64_t)s->shadow_rays);
-            } else {
-                const double *rho = scene->materials[scene->shapes[p->shape].material].albedo;
-                double scale[3] = {rho[0] * PN_INV_PI, rho[1] * PN_INV_PI, rho[2] * PN_INV_PI};
-                pn_vec3 n = cos_v >= 0.0 ? h.n : pn_neg(h.n); /* the side the camera sees */
-                shade(it, pixel, e, h.p, n, h.prim, scale, &eye, &tc->cnt);
-            }
-        }
-        if (jb->plant == (int64_t)pixel && e == 0) pn_accum3_add(&eye, (const double[3]){NAN, 0.0, 0.0});
-        double y[3] = {pn_accum3_mean(&eye, 0), pn_accum3_mean(&eye, 1), pn_accum3_mean(&eye, 2)};
-        if (!finite3(y)) ++tc->bad_samples;
-        pn_accum3_add(&replicas, y);
-        if (!jittered || s->spp == 1) {
-            /* Merge the eye ray's samples into the pooled sums (same shift K for all: use the
-             * general merge of shifted sums). */
-            for (int c = 0; c < 3; ++c) {
-                if (pooled.n == 0) pooled.k[c] = eye.k[c];
-                double dk = eye.k[c] - pooled.k[c];
-                double n = (double)eye.n;
-                pooled.s2[c] += eye.s2[c] + 2.0 * dk * eye.s1[c] + n * dk * dk;
-                pooled.s1[c] += eye.s1[c] + n * dk;
-            }
-            pooled.n += eye.n;
+            const double *rho = scene->materials[scene->shapes[p->shape].material].albedo;
+            double scale[3] = {rho[0] * PN_INV_PI, rho[1] * PN_INV_PI, rho[2] * PN_INV_PI};
+            pn_vec3 n = cos_v >= 0.0 ? h.n : pn_neg(h.n); /* the side the camera sees */
+            shade(jb, ph, e, h.p, n, h.prim, scale, eye, &tc->cnt);
         }
     }
-    size_t o = 3 * (size_t)pixel;
-    bool between = jittered && s->spp >= 2;
-    const pn_accum3 *vs = between ? &replicas : &pooled;
+    if (jb->plant == (int64_t)pixel && e == 0) pn_accum3_add(eye, (const double[3]){NAN, 0.0, 0.0});
+}
+
+static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
+    const pn_render_settings *s = &jb->it->s;
+    uint64_t pixel = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i;
+    uint64_t ph = pixel_hash(jb, pixel);
+    bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
+    pn_pattern_gen eg = jb->eye_pat;
+    if (jittered) pn_pattern_rekey(&eg, stream_key(ph, 0, PN_STREAM_EYE), !s->fixed_pattern);
+    double mean[3], var[3];
+    if (s->spp == 1) {
+        /* The common case (make bench): one eye ray, whose accumulator is both the pooled sums and
+         * the pixel's estimate (the general path's one-sample replica and pooled merge give
+         * these very bits). */
+        double px = i + 0.5, py = j + 0.5;
+        if (jittered) {
+            pn_vec2 u = pn_pattern_point(&eg, 0);
+            px = i + u.x, py = j + u.y;
+        }
+        pn_accum3 eye;
+        trace_eye(jb, pixel, ph, 0, px, py, &eye, tc);
+        pn_accum3_moments(&eye, mean, var);
+        if (!finite3(mean)) ++tc->bad_samples;
+    } else {
+        pn_accum3 pooled, replicas;
+        pn_accum3_reset(&pooled);
+        pn_accum3_reset(&replicas);
+        for (int e = 0; e < s->spp; ++e) {
+            double px = i + 0.5, py = j + 0.5;
+            if (jittered) {
+                pn_vec2 u = pn_pattern_point(&eg, e);
+                px = i + u.x, py = j + u.y;
+            }
+            pn_accum3 eye;
+            trace_eye(jb, pixel, ph, e, px, py, &eye, tc);
+            double y[3] = {pn_accum3_mean(&eye, 0), pn_accum3_mean(&eye, 1), pn_accum3_mean(&eye, 2)};
+            if (!finite3(y)) ++tc->bad_samples;
+            pn_accum3_add(&replicas, y);
+            /* Centre sampling: every eye ray estimates at the same point, so all samples pool. */
+            if (!jittered) pn_accum3_merge(&pooled, &eye);
+        }
+        double unused[3];
+        pn_accum3_moments(&replicas, mean, var);
+        if (!jittered) pn_accum3_moments(&pooled, unused, var);
+    }
+    float *rgb = jb->img->rgb + 3 * (size_t)pixel, *vo = jb->img->var + 3 * (size_t)pixel;
     bool finite = true;
     for (int c = 0; c < 3; ++c) {
-        jb->img->rgb[o + c] = (float)pn_accum3_mean(&replicas, c);
-        jb->img->var[o + c] = (float)(pn_accum3_variance(vs, c) / (double)vs->n);
-        finite = finite && isfinite(jb->img->rgb[o + c]) && isfinite(jb->img->var[o + c]);
+        rgb[c] = (float)mean[c];
+        vo[c] = (float)var[c];
+        finite = finite && isfinite(rgb[c]) && isfinite(vo[c]);
     }
     if (!finite) note_bad_pixel(tc, (int64_t)pixel);
     /* A valid scene never gives NaN/Inf (the loader's checks, the fuzzer's tiny renders): one
@@ -186,7 +209,8 @@ static void run_probe_block(job *jb, size_t b) {
     for (size_t i = b * PROBE_BLOCK; i < end; ++i) {
         pn_accum3 acc;
         pn_accum3_reset(&acc);
-        for (int e = 0; e < s->spp; ++e) shade(it, i, e, jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &tc.cnt);
+        uint64_t ph = pixel_hash(jb, i);
+        for (int e = 0; e < s->spp; ++e) shade(jb, ph, e, jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &tc.cnt);
         if (jb->plant == (int64_t)i) pn_accum3_add(&acc, (const double[3]){NAN, 0.0, 0.0});
         for (int c = 0; c < 3; ++c) {
             jb->E[i][c] = pn_accum3_mean(&acc, c);
@@ -285,6 +309,10 @@ static void job_init(job *jb, const pn_integrator *it, size_t nitems, uint64_t u
     atomic_init(&jb->bad_pixels, 0);
     atomic_init(&jb->first_bad, -1);
     jb->plant = -1;
+    const pn_render_settings *s = &it->s;
+    jb->seed_hash = pn_rng_key_a(s->seed);
+    pn_pattern_init(&jb->shadow_pat, s->pattern, s->shadow_rays, 0, false);
+    pn_pattern_init(&jb->eye_pat, s->pattern, s->spp, 0, false);
     pn_progress_init(&jb->progress, label, units, quiet);
 }
 

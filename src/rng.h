@@ -19,10 +19,15 @@ static inline uint64_t pn_mix64(uint64_t z) {
     return z ^ (z >> 31);
 }
 
-/* A stream key from up to three integers (e.g. seed, pixel index, purpose tag). */
+/* A stream key from up to three integers (e.g. seed, pixel index, purpose tag), hashed in three
+ * stages so a loop can hoist the stages it shares: pn_rng_key(a, b, c) ==
+ * pn_rng_key_c(pn_rng_key_b(pn_rng_key_a(a), b), c) (the render does the seed stage once per
+ * image and the pixel stage once per pixel). */
+static inline uint64_t pn_rng_key_a(uint64_t a) { return pn_mix64(a + PN_RNG_GAMMA); }
+static inline uint64_t pn_rng_key_b(uint64_t ha, uint64_t b) { return pn_mix64(ha ^ (b + 0x632BE59BD9B4E019ull)); }
+static inline uint64_t pn_rng_key_c(uint64_t hb, uint64_t c) { return pn_mix64(hb ^ (c + 0x8CB92BA72F3D8DD7ull)); }
 static inline uint64_t pn_rng_key(uint64_t a, uint64_t b, uint64_t c) {
-    return pn_mix64(pn_mix64(pn_mix64(a + PN_RNG_GAMMA) ^ (b + 0x632BE59BD9B4E019ull)) ^
-                    (c + 0x8CB92BA72F3D8DD7ull));
+    return pn_rng_key_c(pn_rng_key_b(pn_rng_key_a(a), b), c);
 }
 
 static inline uint64_t pn_rng_bits(uint64_t key, uint64_t counter) {
