@@ -386,8 +386,9 @@ int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, 
 }
 
 /* ---- memory estimate ------------------------------------------------------------------------- */
-#define MEM_EMBREE_PER_PRIM ((uint64_t)240) /* measured: docs/hardening.md */
-#define MEM_BRUTE_FORCE_MAX 8               /* world.c: up to 8 primitives need no BVH */
+#define MEM_EMBREE_PER_PRIM ((uint64_t)128) /* measured 88 B + margin: docs/hardening.md */
+#define MEM_BVH_MIN 9     /* world.c: a BVH (first hits) from 9 primitives on, unless brute force */
+#define MEM_AUTO_EMBREE 49 /* world.c: AUTO takes Embree from 49 primitives on (where built) */
 
 uint64_t pn_render_scene_prims(const pn_scene *sc, uint64_t *mesh_bytes) {
     uint64_t n = 0, bytes = 0;
@@ -411,11 +412,11 @@ uint64_t pn_render_scene_prims(const pn_scene *sc, uint64_t *mesh_bytes) {
 void pn_render_memory_world(const pn_scene *sc, pn_visibility vis, pn_mem_estimate *m) {
     uint64_t mesh_bytes, n = pn_render_scene_prims(sc, &mesh_bytes);
     pn_mem_add(m, "scene", mesh_bytes + sc->nshapes * sizeof(pn_shape) + sc->nlights * sizeof(pn_light));
-    bool bvh = n > MEM_BRUTE_FORCE_MAX && vis != PN_VIS_BRUTE_FORCE && vis != PN_VIS_EMBREE;
+    bool bvh = vis != PN_VIS_BRUTE_FORCE && (vis == PN_VIS_BVH || n >= MEM_BVH_MIN);
     /* the prims, their bounds while the BVH is built, and the leaf-ordered copy it traverses */
     pn_mem_add(m, "primitives", n * (sizeof(pn_prim) + 2 * sizeof(pn_vec3) + (bvh ? sizeof(pn_prim) : 0)));
     if (bvh) pn_mem_add(m, "BVH", 2 * n * sizeof(pn_bvh_node) + n * (sizeof(pn_vec3) + sizeof(uint32_t)));
-    /* auto may pick Embree for a large scene: counted as well (an upper bound) */
-    if (vis == PN_VIS_EMBREE || (vis == PN_VIS_AUTO && n > MEM_BRUTE_FORCE_MAX))
+    /* AUTO: counted as if Embree were built (an upper bound for builds without it) */
+    if (vis == PN_VIS_EMBREE || (vis == PN_VIS_AUTO && n >= MEM_AUTO_EMBREE))
         pn_mem_add(m, "Embree", n * MEM_EMBREE_PER_PRIM);
 }

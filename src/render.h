@@ -68,8 +68,9 @@ int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, 
 
 /* Memory estimate (--max-memory, docs/hardening.md): adds what loading and flattening the scene
  * takes - "scene" (mesh arrays), "primitives", "BVH" (2 nodes per primitive while building, as
- * bvh.c allocates) and "Embree" (240 bytes per primitive, measured; with vis AUTO counted
- * besides the BVH, an upper bound) - to m. The commands add their own outputs and workers. */
+ * bvh.c allocates; built for first hits from 9 primitives on, also beside Embree) and "Embree"
+ * (128 bytes per primitive, measured; for AUTO from 49 primitives on, as if this build had
+ * Embree: an upper bound) - to m. The commands add their own outputs and workers. */
 void pn_render_memory_world(const pn_scene *sc, pn_visibility vis, pn_mem_estimate *m);
 /* Primitives the world will hold (a mesh: one per triangle); *mesh_bytes (may be NULL): the
  * bytes of the scene's mesh arrays. */
