@@ -35,7 +35,6 @@ static inline double wrap01(double x) {
 }
 
 pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
-    uint64_t c = 2 * (uint64_t)k;
     switch (g->kind) {
     case PN_PATTERN_GRID: {
         int i = k % g->nx, j = k / g->nx;
@@ -44,25 +43,31 @@ pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
     case PN_PATTERN_STRATIFIED: {
         int i = k % g->nx, j = k / g->nx;
         /* Times the reciprocal cell count, as in pn_pattern_fill (a multiply, not a division). */
-        double x = (i + pn_rng_uniform(g->key, c)) * (1.0 / g->nx);
-        double y = (j + pn_rng_uniform(g->key, c + 1)) * (1.0 / g->ny);
+        uint64_t b = pn_rng_bits(g->key, (uint64_t)k);
+        double x = (i + pn_rng_hi32(b)) * (1.0 / g->nx);
+        double y = (j + pn_rng_lo32(b)) * (1.0 / g->ny);
         return pn_v2(x < 1.0 ? x : PN_ONE_MINUS_EPSILON, y < 1.0 ? y : PN_ONE_MINUS_EPSILON);
     }
     case PN_PATTERN_HALTON: return pn_halton_2d((uint64_t)k, (uint64_t)g->count, g->key);
     case PN_PATTERN_SOBOL: return pn_sobol_2d((uint64_t)k, (uint64_t)g->count, g->key);
     case PN_PATTERN_INDEPENDENT:
-    default:
-        return pn_v2(pn_rng_uniform(g->key, c), pn_rng_uniform(g->key, c + 1));
+    default: {
+        /* Both coordinates from one mixer output of counter k (rng.h, pn_rng_hi32). */
+        uint64_t b = pn_rng_bits(g->key, (uint64_t)k);
+        return pn_v2(pn_rng_hi32(b), pn_rng_lo32(b));
+    }
     }
 }
 
 PN_VECTOR_CLONES void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, double *ux, double *uy) {
     switch (g->kind) {
     case PN_PATTERN_INDEPENDENT:
-        /* Counters 2k and 2k + 1 (rng.h: stepping the mixer's input, not multiplying). */
-        for (uint64_t j = 0, z = pn_rng_input(g->key, 2 * (uint64_t)k0); j < (uint64_t)n; ++j, z += 2 * PN_RNG_GAMMA) {
-            ux[j] = pn_rng_uniform_input(z);
-            uy[j] = pn_rng_uniform_input(z + PN_RNG_GAMMA);
+        /* Counter k, both coordinates from its one output (rng.h: stepping the mixer's input,
+         * not multiplying). */
+        for (uint64_t j = 0, z = pn_rng_input(g->key, (uint64_t)k0); j < (uint64_t)n; ++j, z += PN_RNG_GAMMA) {
+            uint64_t b = pn_mix64(z);
+            ux[j] = pn_rng_hi32(b);
+            uy[j] = pn_rng_lo32(b);
         }
         break;
     case PN_PATTERN_STRATIFIED: {
@@ -71,13 +76,14 @@ PN_VECTOR_CLONES void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, do
          * scaled by the reciprocals, not divided: a division costs the vector units ~10x a
          * multiply. */
         const double nx = g->nx, inv_nx = 1.0 / g->nx, inv_ny = 1.0 / g->ny;
-        uint64_t z = pn_rng_input(g->key, 2 * (uint64_t)k0); /* counters 2k, 2k + 1 */
-        for (int j = 0; j < n; ++j, z += 2 * PN_RNG_GAMMA) {
+        uint64_t z = pn_rng_input(g->key, (uint64_t)k0); /* counter k, one output per point */
+        for (int j = 0; j < n; ++j, z += PN_RNG_GAMMA) {
             double kd = (double)(k0 + j);
             double r = floor((kd + 0.5) * inv_nx);
             double i = kd - r * nx;
-            double x = (i + pn_rng_uniform_input(z)) * inv_nx;
-            double y = (r + pn_rng_uniform_input(z + PN_RNG_GAMMA)) * inv_ny;
+            uint64_t b = pn_mix64(z);
+            double x = (i + pn_rng_hi32(b)) * inv_nx;
+            double y = (r + pn_rng_lo32(b)) * inv_ny;
             ux[j] = x < 1.0 ? x : PN_ONE_MINUS_EPSILON;
             uy[j] = y < 1.0 ? y : PN_ONE_MINUS_EPSILON;
         }

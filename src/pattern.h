@@ -3,12 +3,14 @@
  * A pattern of `count` points in [0,1)^2 is a pure function of its kind and a stream key; the
  * caller makes the key from (seed, pixel, purpose), or from (seed, purpose) alone for a "fixed"
  * pattern that repeats in every pixel (the lecture's structured artefacts).
- *   independent  count independent uniform points.
+ *   independent  count independent uniform points; point k is both 32-bit halves of the one
+ *                mixer output of counter k (rng.h pn_rng_hi32/lo32: resolution 2^-32).
  *   grid         nx x ny cell centres (nx ny = count, nx the largest divisor <= sqrt(count)); with
  *                per-pixel randomisation the whole grid is shifted by one uniform offset modulo 1
  *                (Cranley-Patterson rotation), which keeps each pixel's estimate unbiased; fixed,
  *                it is the unshifted grid: a deterministic quadrature (biased, no noise).
- *   stratified   one uniform point in each of the nx x ny cells (jittered grid).
+ *   stratified   one uniform point in each of the nx x ny cells (jittered grid), its offsets in
+ *                the cell drawn like an independent point.
  *   halton       Halton points in bases 2, 3, nested random digit permutations from the key
  *                (lowdisc.h), sample order permuted per key (padding: each 2D pair of a path is
  *                decorrelated from the others).

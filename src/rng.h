@@ -10,6 +10,7 @@
 #define PN_RNG_H
 
 #include <stdint.h>
+#include <string.h>
 
 #define PN_RNG_GAMMA 0x9E3779B97F4A7C15ull
 
@@ -44,6 +45,24 @@ static inline double pn_rng_uniform(uint64_t key, uint64_t counter) {
  * multiply; the values are identical). pn_rng_input gives the first z. */
 static inline uint64_t pn_rng_input(uint64_t key, uint64_t counter) { return key + (counter + 1) * PN_RNG_GAMMA; }
 static inline double pn_rng_uniform_input(uint64_t z) { return (double)(pn_mix64(z) >> 11) * 0x1.0p-53; }
+
+/* Two uniforms from ONE mixer output (the 2D pattern points, pattern.c): the high and the low 32
+ * bits, each h giving (h + 1/2) 2^-32, placed in the mantissa of a double in [1, 2) and shifted
+ * down by the subtraction of 1 (exact; integer operations and one subtraction, which every
+ * vector width does, unlike a 64-bit integer to double conversion). Resolution 2^-32 = 2.3e-10
+ * per coordinate: on a 1 m light that is a 0.2 nm lattice, far below any pixel footprint, light
+ * or occluder size, and below the 1e-9 margins of the block culling; the midpoint offset makes
+ * the values lie strictly inside (0, 1) with mean exactly 1/2, so a warp sees neither end point
+ * and a linear integrand is integrated without bias. One mixer call per 2D point instead of
+ * two halves the pattern's cost, the largest item of the shadow kernel. */
+static inline double pn_rng_half_to_unit(uint64_t half) {
+    uint64_t m = 0x3FF0000000000000ull | (half << 20) | (1ull << 19);
+    double d;
+    memcpy(&d, &m, sizeof d);
+    return d - 1.0;
+}
+static inline double pn_rng_hi32(uint64_t bits) { return pn_rng_half_to_unit(bits >> 32); }
+static inline double pn_rng_lo32(uint64_t bits) { return pn_rng_half_to_unit(bits & 0xFFFFFFFFull); }
 
 /* A sequential generator for code that just wants "the next number" (tests, rejection loops):
  * still counter-based underneath, so it is reproducible from (key, start). */

@@ -1,6 +1,7 @@
 /* test_throughput.c - the batched shadow-sample kernel (integrator_area.c, shadow_block.c,
  * accum.h): the output does not depend on the block size, the fan test decides like the exact
- * segment test, and the interleaved lanes give the same sums however the samples are cut.
+ * segment test, the interleaved lanes give the same sums however the samples are cut, and the
+ * pattern points made from the two halves of one mixer output are exact and uniform.
  *
  * This file is built twice (tests/cmake/throughput.cmake): test_throughput with the library's
  * kernels (PN_BLOCK 64), and test_throughput_b24, whose own copies of integrator_area.c and
@@ -19,6 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "pattern.h"
 #include "render.h"
 #include "rng.h"
 #include "shadow_block.h"
@@ -277,9 +279,60 @@ static void test_lanes(void **st) {
     assert_true(pn_accum3_variance(&a, 1) == 0.0);
 }
 
+/* The 2D pattern points from one mixer output per point (rng.h pn_rng_hi32/lo32, pattern.c):
+ * the halves map to (h + 1/2) 2^-32 exactly (checked against that formula at the end points and
+ * on random words), pn_pattern_fill equals pn_pattern_point for every block cut, and the two
+ * coordinates of independent points fill a 16 x 16 grid uniformly (chi-square, 65536 points,
+ * fixed key; limit at p = 1e-6 by Wilson-Hilferty: a correct generator fails with probability
+ * 1e-6, coordinates taken from overlapping bits fail by orders of magnitude). */
+static void test_pattern_halves(void **st) {
+    (void)st;
+    const uint64_t words[] = {0, UINT64_MAX, 0xFFFFFFFF00000000ull, 0x00000000FFFFFFFFull, 0x123456789ABCDEF0ull};
+    for (size_t w = 0; w < sizeof words / sizeof *words; ++w) {
+        uint64_t b = words[w];
+        assert_true(pn_rng_hi32(b) == (double)(b >> 32) * 0x1p-32 + 0x1p-33);
+        assert_true(pn_rng_lo32(b) == (double)(b & 0xFFFFFFFFull) * 0x1p-32 + 0x1p-33);
+    }
+    pn_rng r = pn_rng_make(pn_rng_key(77, 0, 0));
+    for (int i = 0; i < 10000; ++i) {
+        uint64_t b = pn_rng_next_bits(&r);
+        double x = pn_rng_hi32(b), y = pn_rng_lo32(b);
+        assert_true(x == (double)(b >> 32) * 0x1p-32 + 0x1p-33 && x > 0.0 && x < 1.0);
+        assert_true(y == (double)(b & 0xFFFFFFFFull) * 0x1p-32 + 0x1p-33 && y > 0.0 && y < 1.0);
+    }
+    const pn_pattern kinds[] = {PN_PATTERN_INDEPENDENT, PN_PATTERN_STRATIFIED};
+    for (int kd = 0; kd < 2; ++kd) {
+        pn_pattern_gen g;
+        pn_pattern_init(&g, kinds[kd], 300, pn_rng_key(5, 6, 7), true);
+        const int cuts[][2] = {{0, 300}, {7, 64}, {64, 24}, {299, 1}};
+        for (int c = 0; c < 4; ++c) {
+            double ux[300], uy[300];
+            pn_pattern_fill(&g, cuts[c][0], cuts[c][1], ux, uy);
+            for (int j = 0; j < cuts[c][1]; ++j) {
+                pn_vec2 u = pn_pattern_point(&g, cuts[c][0] + j);
+                assert_true(u.x == ux[j] && u.y == uy[j]);
+            }
+        }
+    }
+    enum { N = 65536, CELLS = 16 };
+    static int count[CELLS * CELLS];
+    memset(count, 0, sizeof count);
+    pn_pattern_gen g;
+    pn_pattern_init(&g, PN_PATTERN_INDEPENDENT, N, pn_rng_key(9, 10, 11), true);
+    static double ux[N], uy[N];
+    pn_pattern_fill(&g, 0, N, ux, uy);
+    for (int k = 0; k < N; ++k) ++count[(int)(uy[k] * CELLS) * CELLS + (int)(ux[k] * CELLS)];
+    double e = (double)N / (CELLS * CELLS), chi2 = 0.0;
+    for (int i = 0; i < CELLS * CELLS; ++i) chi2 += (count[i] - e) * (count[i] - e) / e;
+    double df = CELLS * CELLS - 1, h = 2.0 / (9.0 * df), z = 4.753; /* z for p = 1e-6 */
+    double limit = df * pow(1.0 - h + z * sqrt(h), 3.0);
+    if (chi2 > limit) fail_msg("independent pattern: chi2 %.1f over 16x16 cells > %.1f", chi2, limit);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lanes),
+        cmocka_unit_test(test_pattern_halves),
         cmocka_unit_test(test_fan_matches_exact),
         cmocka_unit_test(test_block_size_independent),
     };
