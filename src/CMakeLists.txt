@@ -9,6 +9,9 @@ target_include_directories(penumbra_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(penumbra_core PUBLIC ${OPENEXR_INCLUDE_DIRS})
 target_link_libraries(penumbra_core PUBLIC PkgConfig::JANSSON PkgConfig::PNG OpenEXRCore-3_1
                       Threads::Threads m)
+# sa_block.c's loops take square roots, which GCC vectorises only without errno handling (the
+# results are the same IEEE square roots; nothing in penumbra reads errno after libm calls).
+set_source_files_properties(sa_block.c PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 if(embree_FOUND)
   target_compile_definitions(penumbra_core PRIVATE PN_HAVE_EMBREE=1)

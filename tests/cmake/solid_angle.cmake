@@ -10,11 +10,6 @@ pn_unit_test(test_solid_angle SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_soli
 pn_unit_test(test_solid_angle_full SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_solid_angle.c
              LABELS full TIMEOUT 1800)
 target_compile_definitions(test_solid_angle_full PRIVATE PN_SA_FULL=1)
-# src/sa_block.c's loops use sqrt, which GCC vectorises only without errno handling (the
-# results are the same IEEE square roots). This belongs in src/CMakeLists.txt (asked of its
-# owner); set from here meanwhile, for the core library's directory.
-set_source_files_properties(${PROJECT_SOURCE_DIR}/src/sa_block.c DIRECTORY ${PROJECT_SOURCE_DIR}/src
-                            PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 # The same tests with every sample of the supported lights drawn by the block sampler
 # (src/sa_block.c), compared with the scalar one sample by sample.
 pn_unit_test(test_solid_angle_block SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_solid_angle.c TIMEOUT 120)
