@@ -127,19 +127,20 @@ static inline double pn_accum3_variance(const pn_accum3 *a, int c) {
     return v > 0.0 ? v : 0.0;
 }
 
-/* Mean and variance of the mean (variance / n) of all three channels: the same operations as
- * pn_accum3_mean and pn_accum3_variance (so the same bits), written without branches per channel
- * so the compiler does the three channels' divisions as one vector division. */
+/* Mean and variance of the mean (variance / n) of all three channels, once per pixel: with the
+ * reciprocals of n and n - 1 computed once (two divisions instead of nine: the divisions were
+ * the largest item of the per-pixel bookkeeping). Agrees with pn_accum3_mean and
+ * pn_accum3_variance / n to a few ulps (not bit for bit). */
 static inline void pn_accum3_moments(const pn_accum3 *a, double mean[3], double var_of_mean[3]) {
     if (a->n < 2) {
         for (int c = 0; c < 3; ++c) mean[c] = pn_accum3_mean(a, c), var_of_mean[c] = 0.0;
         return;
     }
-    double n = (double)a->n;
+    double n = (double)a->n, inv_n = 1.0 / n, inv_n1 = 1.0 / (n - 1.0);
     for (int c = 0; c < 3; ++c) {
-        mean[c] = a->k[c] + a->s1[c] / n;
-        double v = (a->s2[c] - a->s1[c] * a->s1[c] / n) / (n - 1.0);
-        var_of_mean[c] = (v > 0.0 ? v : 0.0) / n;
+        mean[c] = a->k[c] + a->s1[c] * inv_n;
+        double v = (a->s2[c] - a->s1[c] * a->s1[c] * inv_n) * inv_n1;
+        var_of_mean[c] = (v > 0.0 ? v : 0.0) * inv_n;
     }
 }
 

@@ -142,8 +142,8 @@ static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
     double mean[3], var[3];
     if (s->spp == 1) {
         /* The common case (make bench): one eye ray, whose accumulator is both the pooled sums and
-         * the pixel's estimate (the general path's one-sample replica and pooled merge give
-         * these very bits). */
+         * the pixel's estimate (what the general path's one-sample replica and pooled merge
+         * give, up to the rounding of pn_accum3_moments). */
         double px = i + 0.5, py = j + 0.5;
         if (jittered) {
             pn_vec2 u = pn_pattern_point(&eg, 0);

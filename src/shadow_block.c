@@ -77,9 +77,13 @@ typedef struct fan_box { double s0, s1, t0, t1; } fan_box; /* contains every (s_
 /* True when f0 + s f1 + t f2 < 0 over the whole box (a linear function's largest value is at a
  * corner), by a margin far above the rounding of its per-sample evaluation: a test that needs
  * f >= 0 then fails for every segment, and skipping the loop changes no decision. */
+/* max of two finite values, inline: libm's fmax (NaN rules) is an out-of-line call here, 2% of
+ * a soft-shadow render; every operand below is finite, where the two agree. */
+static inline double max2(double a, double b) { return a > b ? a : b; }
+
 static inline bool box_negative(const fan_box *b, double f0, double f1, double f2) {
-    double hi = f0 + fmax(f1 * b->s0, f1 * b->s1) + fmax(f2 * b->t0, f2 * b->t1);
-    double mag = fabs(f0) + fabs(f1) * fmax(fabs(b->s0), fabs(b->s1)) + fabs(f2) * fmax(fabs(b->t0), fabs(b->t1));
+    double hi = f0 + max2(f1 * b->s0, f1 * b->s1) + max2(f2 * b->t0, f2 * b->t1);
+    double mag = fabs(f0) + fabs(f1) * max2(fabs(b->s0), fabs(b->s1)) + fabs(f2) * max2(fabs(b->t0), fabs(b->t1));
     return hi < -1e-9 * mag;
 }
 
