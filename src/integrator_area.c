@@ -71,7 +71,7 @@ PN_VECTOR_CLONES static void area_block_points(const pn_integrator *it, const ar
         double pick = pass->pick;
         pn_vec2 u = pn_v2(ux[j], uy[j]);
         if (!l) l = pn_lights_pick(ls, &u, &extra, &pick);
-        double ue = l->triangles.n > 1 ? pn_rng_next(&extra) : 0.0;
+        double ue = 0.0; /* unused: the triangle is chosen from the remapped u (light_sampler.h) */
         pn_light_point lp;
         pn_light_sample_area(ls, l, it->world, u, ue, &extra, &lp);
         pn_vec3 d = pn_sub(lp.p, x);
