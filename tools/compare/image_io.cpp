@@ -21,6 +21,8 @@ namespace {
 // Refuses images whose float copy would not fit comfortably in memory (16 Gi values would
 // be 64 GiB); the hardening issue may lower this to a --max-memory budget.
 constexpr long long kMaxValues = 1LL << 31;
+constexpr int kMaxSide = 16384;             // PN_MAX_FILM_DIM
+constexpr long long kMaxPixels = 1LL << 26; // PN_MAX_FILM_PIXELS
 
 [[noreturn]] void fail(const std::string &msg) { throw InputError{msg}; }
 
@@ -129,6 +131,13 @@ Raw read_raw(const std::string &path)
         if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
             fail(path + ": empty image");
         long long nval = (long long)spec.width * spec.height * spec.nchannels;
+        // The renderer's film limits (scene.h): no render is larger, and a 43-byte WebP file
+        // declaring 7681 x 14457 x 4 made us allocate 1.7 GB (fuzz_oiio; regressions/oiio/).
+        if (spec.width > kMaxSide || spec.height > kMaxSide ||
+            (long long)spec.width * spec.height > kMaxPixels)
+            fail(path + ": image too large (" + std::to_string(spec.width) + "x" +
+                 std::to_string(spec.height) + "; at most " + std::to_string(kMaxSide) +
+                 " per side and " + std::to_string(kMaxPixels) + " pixels)");
         if (nval > kMaxValues)
             fail(path + ": image too large (" + std::to_string(spec.width) + "x" +
                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) + ")");
