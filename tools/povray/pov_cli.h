@@ -5,9 +5,6 @@
 
 #include "error.h"
 
-/* "WxH" with 1 <= W, H <= PN_MAX_FILM_DIM and W*H <= PN_MAX_FILM_PIXELS. */
-int pn_pov_parse_resolution(const char *v, int *w, int *h, pn_error *err);
-
 /* Prints "penumbra CMD: MESSAGE" on stderr and returns the exit status of err. */
 int pn_pov_fail(const char *cmd, const pn_error *err);
 
