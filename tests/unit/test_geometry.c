@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <cmocka.h>
 
+#include "test_scene_util.h"
+
 #include "camera.h"
 #include "intersect.h"
 #include "rng.h"
@@ -16,15 +18,7 @@
 
 #define NEAR(a, b, tol) assert_true(fabs((a) - (b)) <= (tol))
 
-static pn_scene load(const char *json) {
-    pn_scene s;
-    pn_error err = {0};
-    if (pn_scene_load_string(json, "test", &s, &err)) {
-        print_error("scene: %s\n", err.msg);
-        fail();
-    }
-    return s;
-}
+static pn_scene load(const char *json) { return pn_test_scene(json); }
 
 static const char *ortho_scene =
     "{\"format\":\"penumbra-scene/1\","

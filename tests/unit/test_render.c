@@ -15,6 +15,8 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "test_scene_util.h"
+
 #include "render.h"
 
 #define Z_OK 4.5
@@ -29,13 +31,7 @@ static const char *head =
 static pn_scene make_scene(const char *extra_shapes, const char *lights) {
     char json[8192];
     snprintf(json, sizeof json, head, extra_shapes, lights);
-    pn_scene s;
-    pn_error err = {0};
-    if (pn_scene_load_string(json, "test", &s, &err)) {
-        print_error("scene: %s\n", err.msg);
-        fail();
-    }
-    return s;
+    return pn_test_scene(json);
 }
 
 typedef struct est { double E, se; } est;

@@ -16,6 +16,8 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "test_scene_util.h"
+
 #include "integrator.h"
 #include "intersect.h"
 #include "render.h"
@@ -24,15 +26,7 @@
 #include "visibility_embree.h"
 #include "world.h"
 
-static pn_scene load(const char *json) {
-    pn_scene s;
-    pn_error err = {0};
-    if (pn_scene_load_string(json, "test", &s, &err)) {
-        print_error("scene: %s\n", err.msg);
-        fail();
-    }
-    return s;
-}
+static pn_scene load(const char *json) { return pn_test_scene(json); }
 
 static size_t append(char *buf, size_t len, size_t cap, const char *fmt, ...) {
     va_list ap;
