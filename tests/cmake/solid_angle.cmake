@@ -4,6 +4,7 @@ pn_unit_test(test_lowdisc SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_lowdisc.
 # The scipy oracle for the unscrambled Sobol points is generated with the table.
 target_include_directories(test_lowdisc PRIVATE ${PROJECT_BINARY_DIR}/generated)
 add_dependencies(test_lowdisc pn_sobol_table)
+pn_unit_test(test_solid_angle_forms SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_solid_angle_forms.c TIMEOUT 60)
 pn_unit_test(test_solid_angle SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_solid_angle.c TIMEOUT 120)
 # The same tests with 10x the chi-square samples, finer cells, and every configuration both in
 # the canonical frame and moved: label `full` (not in `make check`).
