@@ -63,6 +63,9 @@ PN_VECTOR_CLONES void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t se
             blocked[j] = pn_intersect_sphere(p, x, d, 0.0, 1.0) < 1.0;
         }
     }
+    /* The planar loops test every segment (a branch on g would stop vectorisation); the
+     * contract (world.h) is that segments with g == 0 are reported unblocked. */
+    for (int j = 0; j < b->n; ++j) blocked[j] &= (unsigned char)(b->g[j] != 0.0);
 }
 
 /* One planar occluder against a fan. With D = n.d(s,t) (d = y - x) and num = n.(p - x), the
@@ -72,23 +75,21 @@ PN_VECTOR_CLONES void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t se
  * 0 < t_seg, so the tests of planar_block_kind become, division-free:
  *   0 < t_seg < 1 and |num - D| > eps   <=>   D' > |num| + eps
  *   0 <= u <= 1                         <=>   0 <= U' <= D'   (and so on per kind). */
-typedef struct fan_box { double s0, s1, t0, t1; } fan_box; /* contains every (s_j, t_j) of the block */
 
-/* True when f0 + s f1 + t f2 < 0 over the whole box (a linear function's largest value is at a
- * corner), by a margin far above the rounding of its per-sample evaluation: a test that needs
- * f >= 0 then fails for every segment, and skipping the loop changes no decision. */
 /* max of two finite values, inline: libm's fmax (NaN rules) is an out-of-line call here, 2% of
  * a soft-shadow render; every operand below is finite, where the two agree. */
 static inline double max2(double a, double b) { return a > b ? a : b; }
 
-static inline bool box_negative(const fan_box *b, double f0, double f1, double f2) {
+/* True when f0 + s f1 + t f2 < 0 over the fan's box of (s, t) (a linear function's largest value
+ * is at a corner), by a margin far above the rounding of its per-sample evaluation: a test that
+ * needs f >= 0 then fails for every segment, and skipping the loop changes no decision. */
+static inline bool box_negative(const pn_fan *b, double f0, double f1, double f2) {
     double hi = f0 + max2(f1 * b->s0, f1 * b->s1) + max2(f2 * b->t0, f2 * b->t1);
     double mag = fabs(f0) + fabs(f1) * max2(fabs(b->s0), fabs(b->s1)) + fabs(f2) * max2(fabs(b->t0), fabs(b->t1));
     return hi < -1e-9 * mag;
 }
 
-static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim *p, pn_vec3 x, const pn_fan *f,
-                                                                  const fan_box *box, int n,
+static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim *p, pn_vec3 x, const pn_fan *f, int n,
                                                                   const double *restrict s, const double *restrict t,
                                                                   double *restrict g, const int kind) {
     double num = pn_dot(p->n, pn_sub(p->p, x));
@@ -120,18 +121,18 @@ static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim 
     /* Culling: most occluders miss the whole fan of a shading point (it does not cross their
      * plane, or passes beside one of their edges), which one linear condition shows over the
      * box; the disk by |Q'_i| <= r D', necessary for its |Q'| <= r D'. */
-    if (box_negative(box, D0 - dmin, D1, D2)) return;
-    if (kind == 0 && (box_negative(box, u0, u1, u2) || box_negative(box, v0, v1, v2) ||
-                      box_negative(box, D0 - u0, D1 - u1, D2 - u2) || box_negative(box, D0 - v0, D1 - v1, D2 - v2)))
+    if (box_negative(f, D0 - dmin, D1, D2)) return;
+    if (kind == 0 && (box_negative(f, u0, u1, u2) || box_negative(f, v0, v1, v2) ||
+                      box_negative(f, D0 - u0, D1 - u1, D2 - u2) || box_negative(f, D0 - v0, D1 - v1, D2 - v2)))
         return;
-    if (kind == 1 && (box_negative(box, u0, u1, u2) || box_negative(box, v0, v1, v2) ||
-                      box_negative(box, D0 - u0 - v0, D1 - u1 - v1, D2 - u2 - v2)))
+    if (kind == 1 && (box_negative(f, u0, u1, u2) || box_negative(f, v0, v1, v2) ||
+                      box_negative(f, D0 - u0 - v0, D1 - u1 - v1, D2 - u2 - v2)))
         return;
     if (kind == 2) {
         const double r = p->r;
         for (int k = 0; k < 3; ++k)
-            if (box_negative(box, r * D0 - c[k][0], r * D1 - c[k][1], r * D2 - c[k][2]) ||
-                box_negative(box, r * D0 + c[k][0], r * D1 + c[k][1], r * D2 + c[k][2]))
+            if (box_negative(f, r * D0 - c[k][0], r * D1 - c[k][1], r * D2 - c[k][2]) ||
+                box_negative(f, r * D0 + c[k][0], r * D1 + c[k][1], r * D2 + c[k][2]))
                 return;
     }
     for (int j = 0; j < n; ++j) {
@@ -169,9 +170,8 @@ PN_VECTOR_CLONES void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self,
         for (int j = 0; j < n; ++j) g[j] = blocked[j] ? 0.0 : g[j];
         return;
     }
-    const fan_box box = {fan->s0, fan->s1, fan->t0, fan->t1};
 #ifndef NDEBUG
-    for (int j = 0; j < n; ++j) assert(s[j] >= box.s0 && s[j] <= box.s1 && t[j] >= box.t0 && t[j] <= box.t1);
+    for (int j = 0; j < n; ++j) assert(s[j] >= fan->s0 && s[j] <= fan->s1 && t[j] >= fan->t0 && t[j] <= fan->t1);
 #endif
     const pn_prim *prims = pn_world_prims(w);
     size_t np = pn_world_prim_count(w);
@@ -179,9 +179,9 @@ PN_VECTOR_CLONES void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self,
         if ((int32_t)i == self || (int32_t)i == fan->target) continue;
         const pn_prim *p = &prims[i];
         switch (p->type) {
-        case PN_PRIM_PARALLELOGRAM: fan_planar_kind(p, x, fan, &box, n, s, t, g, 0); break;
-        case PN_PRIM_TRIANGLE: fan_planar_kind(p, x, fan, &box, n, s, t, g, 1); break;
-        case PN_PRIM_DISK: fan_planar_kind(p, x, fan, &box, n, s, t, g, 2); break;
+        case PN_PRIM_PARALLELOGRAM: fan_planar_kind(p, x, fan, n, s, t, g, 0); break;
+        case PN_PRIM_TRIANGLE: fan_planar_kind(p, x, fan, n, s, t, g, 1); break;
+        case PN_PRIM_DISK: fan_planar_kind(p, x, fan, n, s, t, g, 2); break;
         case PN_PRIM_SPHERE:
             for (int j = 0; j < n; ++j) {
                 if (g[j] == 0.0) continue;

@@ -3,8 +3,8 @@
  * The shadow samples of one shading point share their origin x, so per occluder the plane
  * offset n.(p - x) and x - p are computed once, and the per-sample test is a short branch-free
  * loop over structure-of-arrays end points that the compiler vectorises. Scenes with few
- * primitives are tested by brute force this way; larger ones go through the BVH one segment at
- * a time. Same rules as pn_world_occluded (world.h): segments (0, 1), the primitive `self` and
+ * primitives are tested by brute force this way; larger ones go to the world's back-end
+ * (pn_world_occluded_segments: Embree packets or our BVH). Same rules as pn_world_occluded (world.h): segments (0, 1), the primitive `self` and
  * each segment's own target primitive excluded, planes through an end point never block. */
 #ifndef PN_SHADOW_BLOCK_H
 #define PN_SHADOW_BLOCK_H

@@ -28,20 +28,18 @@ struct pn_world {
     double scale;
 };
 
+/* The CLI / JSON names, indexed by pn_visibility. */
+static const char *const visibility_names[] = {"auto", "brute-force", "bvh", "embree"};
+#define VIS_COUNT (int)(sizeof visibility_names / sizeof visibility_names[0])
+
 int pn_visibility_parse(const char *s, pn_visibility *out) {
-    static const char *names[] = {"auto", "brute-force", "bvh", "embree"};
-    for (int i = 0; i < 4; ++i)
-        if (strcmp(s, names[i]) == 0) return *out = (pn_visibility)i, 0;
+    for (int i = 0; i < VIS_COUNT; ++i)
+        if (strcmp(s, visibility_names[i]) == 0) return *out = (pn_visibility)i, 0;
     return -1;
 }
 
 const char *pn_visibility_name(pn_visibility v) {
-    switch (v) {
-    case PN_VIS_BRUTE_FORCE: return "brute-force";
-    case PN_VIS_BVH: return "bvh";
-    case PN_VIS_EMBREE: return "embree";
-    default: return "auto";
-    }
+    return (int)v >= 0 && (int)v < VIS_COUNT ? visibility_names[v] : "auto";
 }
 
 static void prim_from_geometry(pn_prim *out, const pn_geometry *g, size_t tri) {

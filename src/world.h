@@ -51,7 +51,7 @@ typedef struct pn_world pn_world;
 /* Visibility back-end for shadow-segment queries (issue 9). AUTO chooses per scene: brute force
  * (shadow_block.c's vectorised block test) up to 48 primitives, beyond that Embree (our BVH in a
  * build without Embree): measured crossover ~50 primitives; on the 99,840-triangle benchmark
- * Embree is ~2.5x faster than our BVH (world.c, README). Every back-end decides in double with
+ * Embree is about 2x faster than our BVH (README's table). Every back-end decides in double with
  * the same rules; Embree's only documented deviation is visibility_embree.h's float misses. */
 typedef enum pn_visibility { PN_VIS_AUTO, PN_VIS_BRUTE_FORCE, PN_VIS_BVH, PN_VIS_EMBREE } pn_visibility;
 /* Parses "auto", "brute-force", "bvh", "embree"; returns -1 for anything else. */
