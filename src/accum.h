@@ -115,6 +115,41 @@ static inline void pn_lanes_total(const pn_lanes *l, double *s1, double *s2) {
     *s1 = a, *s2 = b;
 }
 
+/* RGB samples of one call in lanes (the estimators' block loops): channel c's lanes are shifted
+ * by the call's first sample of c, blocks come in sample order. */
+typedef struct pn_lanes3 {
+    pn_lanes lanes[3];
+    double k[3];
+    uint64_t n;
+} pn_lanes3;
+
+static inline void pn_lanes3_reset(pn_lanes3 *a) {
+    for (int c = 0; c < 3; ++c) pn_lanes_reset(&a->lanes[c]), a->k[c] = 0.0;
+    a->n = 0;
+}
+
+/* Adds the next n samples (y[c][0 .. n-1], n a multiple of PN_ACCUM_LANES except in the last
+ * block), each multiplied by scale[c] first (in place). */
+static inline void pn_lanes3_add(pn_lanes3 *a, double *const y[3], int n, const double scale[3]) {
+    for (int c = 0; c < 3; ++c) {
+        for (int j = 0; j < n; ++j) y[c][j] *= scale[c];
+        if (a->n == 0) a->k[c] = y[c][0];
+        pn_lanes_add(&a->lanes[c], y[c], n, a->k[c]);
+    }
+    a->n += (uint64_t)n;
+}
+
+/* Merges the call's samples into acc (shifted sums, accum.h's merge). */
+static inline void pn_lanes3_merge_into(const pn_lanes3 *a, pn_accum3 *acc) {
+    pn_accum3 out;
+    out.n = a->n;
+    for (int c = 0; c < 3; ++c) {
+        out.k[c] = a->k[c];
+        pn_lanes_total(&a->lanes[c], &out.s1[c], &out.s2[c]);
+    }
+    pn_accum3_merge(acc, &out);
+}
+
 static inline double pn_accum3_mean(const pn_accum3 *a, int c) {
     return a->n ? a->k[c] + a->s1[c] / (double)a->n : 0.0;
 }

@@ -131,17 +131,19 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
     bool scalar = per_light && ls->n == 1;
     double ux[PN_BLOCK], uy[PN_BLOCK], w[PN_BLOCK], f[3][PN_BLOCK];
     int light_of[PN_BLOCK];
-    pn_lanes lanes[3];
-    double K[3] = {0.0, 0.0, 0.0}; /* the shift: the call's first sample */
-    for (int c = 0; c < 3; ++c) pn_lanes_reset(&lanes[c]);
+    pn_lanes scalar_lanes; /* one channel: the scalar path */
+    double scalar_k = 0.0; /* its shift: the call's first sample */
+    pn_lanes_reset(&scalar_lanes);
+    pn_lanes3 lanes; /* three channels: the general path */
+    pn_lanes3_reset(&lanes);
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
         int nb = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
         pn_pattern_fill(pattern, k0, nb, ux, uy);
         if (scalar) {
             area_pass pass = {&ls->info[0], 1.0};
             pass_weights(it, &pass, x, n, self, k0, nb, ux, uy, select_key, light_of, w);
-            if (k0 == 0) K[0] = w[0];
-            pn_lanes_add(&lanes[0], w, nb, K[0]);
+            if (k0 == 0) scalar_k = w[0];
+            pn_lanes_add(&scalar_lanes, w, nb, scalar_k);
             continue;
         }
         for (int j = 0; j < nb; ++j) f[0][j] = f[1][j] = f[2][j] = 0.0;
@@ -159,25 +161,20 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
                 }
             }
         }
-        for (int c = 0; c < 3; ++c) {
-            for (int j = 0; j < nb; ++j) f[c][j] *= scale[c];
-            if (k0 == 0) K[c] = f[c][0];
-            pn_lanes_add(&lanes[c], f[c], nb, K[c]);
-        }
+        pn_lanes3_add(&lanes, (double *const[3]){f[0], f[1], f[2]}, nb, scale);
     }
-    pn_accum3 out;
-    out.n = (uint64_t)pattern->count;
-    for (int c = 0; c < 3; ++c) {
+    if (scalar) {
+        pn_accum3 out;
         double s1, s2;
-        if (scalar) {
+        pn_lanes_total(&scalar_lanes, &s1, &s2);
+        out.n = (uint64_t)pattern->count;
+        for (int c = 0; c < 3; ++c) {
             double a = ls->info[0].light->radiance[c] * scale[c];
-            pn_lanes_total(&lanes[0], &s1, &s2);
-            out.k[c] = a * K[0], out.s1[c] = a * s1, out.s2[c] = a * a * s2;
-        } else {
-            pn_lanes_total(&lanes[c], &s1, &s2);
-            out.k[c] = K[c], out.s1[c] = s1, out.s2[c] = s2;
+            out.k[c] = a * scalar_k, out.s1[c] = a * s1, out.s2[c] = a * a * s2;
         }
+        pn_accum3_merge(acc, &out);
+    } else {
+        pn_lanes3_merge_into(&lanes, acc);
     }
-    pn_accum3_merge(acc, &out);
     return (uint64_t)pattern->count * (uint64_t)npass;
 }

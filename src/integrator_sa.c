@@ -185,9 +185,8 @@ PN_VECTOR_CLONES void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_ve
     int light_of[PN_BLOCK];
     unsigned char blocked[PN_BLOCK];
     pn_segment_block blk;
-    pn_lanes lanes[3];
-    double K[3] = {0.0, 0.0, 0.0};
-    for (int c = 0; c < 3; ++c) pn_lanes_reset(&lanes[c]);
+    pn_lanes3 lanes;
+    pn_lanes3_reset(&lanes);
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
         blk.n = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
         pn_pattern_fill(pattern, k0, blk.n, ux, uy);
@@ -267,18 +266,8 @@ PN_VECTOR_CLONES void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_ve
             cnt->rays += (uint64_t)blk.n;
         }
         /* Accumulated in interleaved lanes (accum.h), shifted by the call's first sample. */
-        for (int c = 0; c < 3; ++c) {
-            for (int j = 0; j < blk.n; ++j) f[c][j] *= scale[c];
-            if (k0 == 0) K[c] = f[c][0];
-            pn_lanes_add(&lanes[c], f[c], blk.n, K[c]);
-        }
+        pn_lanes3_add(&lanes, (double *const[3]){f[0], f[1], f[2]}, blk.n, scale);
     }
-    pn_accum3 out;
-    out.n = (uint64_t)pattern->count;
-    for (int c = 0; c < 3; ++c) {
-        out.k[c] = K[c];
-        pn_lanes_total(&lanes[c], &out.s1[c], &out.s2[c]);
-    }
-    pn_accum3_merge(acc, &out);
+    pn_lanes3_merge_into(&lanes, acc);
 }
 
