@@ -166,17 +166,26 @@ static inline double pn_accum3_variance(const pn_accum3 *a, int c) {
  * reciprocals of n and n - 1 computed once (two divisions instead of nine: the divisions were
  * the largest item of the per-pixel bookkeeping). Agrees with pn_accum3_mean and
  * pn_accum3_variance / n to a few ulps (not bit for bit). */
-static inline void pn_accum3_moments(const pn_accum3 *a, double mean[3], double var_of_mean[3]) {
-    if (a->n < 2) {
-        for (int c = 0; c < 3; ++c) mean[c] = pn_accum3_mean(a, c), var_of_mean[c] = 0.0;
-        return;
-    }
-    double n = (double)a->n, inv_n = 1.0 / n, inv_n1 = 1.0 / (n - 1.0);
+/* pn_accum3_moments with the reciprocals given: inv_n = 1.0 / n and inv_n1 = 1.0 / (n - 1.0)
+ * for n = a->n >= 2, computed once by a caller whose pixels all have the same n (the render:
+ * a pixel's two scalar divisions were ~2% of a soft-shadow frame). Same bits as
+ * pn_accum3_moments. */
+static inline void pn_accum3_moments_inv(const pn_accum3 *a, double inv_n, double inv_n1, double mean[3],
+                                         double var_of_mean[3]) {
     for (int c = 0; c < 3; ++c) {
         mean[c] = a->k[c] + a->s1[c] * inv_n;
         double v = (a->s2[c] - a->s1[c] * a->s1[c] * inv_n) * inv_n1;
         var_of_mean[c] = (v > 0.0 ? v : 0.0) * inv_n;
     }
+}
+
+static inline void pn_accum3_moments(const pn_accum3 *a, double mean[3], double var_of_mean[3]) {
+    if (a->n < 2) {
+        for (int c = 0; c < 3; ++c) mean[c] = pn_accum3_mean(a, c), var_of_mean[c] = 0.0;
+        return;
+    }
+    double n = (double)a->n;
+    pn_accum3_moments_inv(a, 1.0 / n, 1.0 / (n - 1.0), mean, var_of_mean);
 }
 
 #endif

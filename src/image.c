@@ -16,7 +16,7 @@ size_t pn_image_plane_floats(const pn_image *img) {
 static size_t map_len(size_t bytes) { return (bytes + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1); }
 
 /* A zeroed plane of `bytes` bytes at a 2 MiB boundary, or NULL. Anonymous mappings are zero
- * filled by the kernel on first touch (no pre-faulting); the over-mapped head and tail are cut
+ * filled by the kernel on first touch, done here (image.h says why); the over-mapped head and tail are cut
  * off so the plane starts on a huge-page boundary, which THP needs. MADV_HUGEPAGE failing (THP
  * "never", old kernels) is harmless: the plane is then made of small pages. */
 static float *map_plane(size_t bytes) {
@@ -29,6 +29,7 @@ static float *map_plane(size_t bytes) {
 #ifdef MADV_HUGEPAGE
     (void)madvise(p + head, len, MADV_HUGEPAGE);
 #endif
+    for (size_t off = 0; off < len; off += 4096) ((volatile char *)(p + head))[off] = 0; /* stays zero */
     return (float *)(p + head);
 }
 

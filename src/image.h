@@ -28,9 +28,10 @@ typedef struct pn_image {
 
 /* Allocates a zero-filled image (and a zero-filled variance plane when with_var). Planes of at
  * least PN_IMAGE_HUGE_MIN bytes are fresh anonymous mappings aligned to 2 MiB and marked for
- * transparent huge pages (falling back to calloc when mmap fails): their first touch then costs
- * one fault per 2 MiB instead of one per 4 KiB page. Nothing is pre-faulted here, so the render
- * that first writes the planes still pays (and measures) that cost. Sizes that are
+ * transparent huge pages (falling back to calloc when mmap fails), and touched here, page by
+ * page: the kernel zero-fills them now, one fault per 2 MiB, instead of in the render's tiles,
+ * where two threads writing into the same fresh huge page wait for each other's fault (the
+ * render's timed loop then measures shading, as the Embree baseline's does). Sizes that are
  * not positive, exceed the limits above or whose byte count would overflow are refused with
  * PN_EXIT_BAD_INPUT; an allocation failure is PN_EXIT_RUNTIME. On failure *img is left empty
  * (safe to pass to pn_image_free). */

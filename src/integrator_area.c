@@ -42,12 +42,14 @@ static inline __attribute__((always_inline)) void fan_weights(const pn_fan *fan,
                                                               const double *restrict uy, double *restrict g) {
     const pn_vec3 d0 = pn_sub(fan->o, x), e1 = fan->e1, e2 = fan->e2;
     const double c0 = pn_dot(n, d0), c1 = pn_dot(n, e1), c2 = pn_dot(n, e2);
+    /* Fused multiply-adds (simd.h: the same bits in every version): 11 operations for the
+     * direction, r^2 and cos_x instead of 20. */
     for (int j = 0; j < nb; ++j) {
-        double dx = d0.x + ux[j] * e1.x + uy[j] * e2.x;
-        double dy = d0.y + ux[j] * e1.y + uy[j] * e2.y;
-        double dz = d0.z + ux[j] * e1.z + uy[j] * e2.z;
-        double r2 = dx * dx + dy * dy + dz * dz;
-        double cx = c0 + ux[j] * c1 + uy[j] * c2; /* |d| cos_x */
+        double dx = pn_fma(uy[j], e2.x, pn_fma(ux[j], e1.x, d0.x));
+        double dy = pn_fma(uy[j], e2.y, pn_fma(ux[j], e1.y, d0.y));
+        double dz = pn_fma(uy[j], e2.z, pn_fma(ux[j], e1.z, d0.z));
+        double r2 = pn_fma(dz, dz, pn_fma(dy, dy, dx * dx));
+        double cx = pn_fma(uy[j], c2, pn_fma(ux[j], c1, c0)); /* |d| cos_x */
         /* Computed unconditionally, then selected: a division under a branch would stop
          * vectorisation. */
         double val = cx * c / (r2 * r2);
@@ -134,8 +136,8 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
     pn_lanes scalar_lanes; /* one channel: the scalar path */
     double scalar_k = 0.0; /* its shift: the call's first sample */
     pn_lanes_reset(&scalar_lanes);
-    pn_lanes3 lanes; /* three channels: the general path */
-    pn_lanes3_reset(&lanes);
+    pn_lanes3 lanes; /* three channels: the general path (not touched by the scalar one) */
+    if (!scalar) pn_lanes3_reset(&lanes);
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
         int nb = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
         pn_pattern_fill(pattern, k0, nb, ux, uy);

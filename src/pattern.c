@@ -18,6 +18,7 @@ void pn_pattern_init(pn_pattern_gen *g, pn_pattern kind, int count, uint64_t key
     g->kind = kind;
     g->count = count;
     pn_pattern_grid_shape(count, &g->nx, &g->ny);
+    g->inv_nx = 1.0 / g->nx, g->inv_ny = 1.0 / g->ny;
     pn_pattern_rekey(g, key, randomise);
 }
 
@@ -44,8 +45,8 @@ pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
         int i = k % g->nx, j = k / g->nx;
         /* Times the reciprocal cell count, as in pn_pattern_fill (a multiply, not a division). */
         uint64_t b = pn_rng_bits(g->key, (uint64_t)k);
-        double x = (i + pn_rng_hi32(b)) * (1.0 / g->nx);
-        double y = (j + pn_rng_lo32(b)) * (1.0 / g->ny);
+        double x = (i + pn_rng_hi32(b)) * g->inv_nx;
+        double y = (j + pn_rng_lo32(b)) * g->inv_ny;
         return pn_v2(x < 1.0 ? x : PN_ONE_MINUS_EPSILON, y < 1.0 ? y : PN_ONE_MINUS_EPSILON);
     }
     case PN_PATTERN_HALTON: return pn_halton_2d((uint64_t)k, (uint64_t)g->count, g->key);
@@ -75,7 +76,7 @@ PN_VECTOR_CLONES void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, do
          * integer division and vectorises; the values equal pn_pattern_point's. Cells are
          * scaled by the reciprocals, not divided: a division costs the vector units ~10x a
          * multiply. */
-        const double nx = g->nx, inv_nx = 1.0 / g->nx, inv_ny = 1.0 / g->ny;
+        const double nx = g->nx, inv_nx = g->inv_nx, inv_ny = g->inv_ny;
         uint64_t z = pn_rng_input(g->key, (uint64_t)k0); /* counter k, one output per point */
         for (int j = 0; j < n; ++j, z += PN_RNG_GAMMA) {
             double kd = (double)(k0 + j);

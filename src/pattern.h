@@ -27,6 +27,7 @@
 typedef struct pn_pattern_gen {
     pn_pattern kind;
     int count, nx, ny;
+    double inv_nx, inv_ny; /* 1/nx, 1/ny: set with the shape, so a per-pixel fill divides never */
     uint64_t key;
     pn_vec2 shift; /* grid: Cranley-Patterson offset (0.5-cell centring is separate) */
 } pn_pattern_gen;

@@ -48,6 +48,8 @@ typedef struct job {
     int64_t plant;        /* pixel (probe) that gets a planted NaN sample, or -1 */
     uint64_t seed_hash;   /* the seed stage of every stream key (rng.h), hashed once */
     pn_pattern_gen shadow_pat, eye_pat; /* shapes set up once; each stream re-keys a copy */
+    uint64_t pixel_n;     /* spp 1: the usual sample count of a pixel, and its reciprocals */
+    double inv_n, inv_n1; /* (pn_accum3_moments_inv; 0 when pixel_n < 2) */
     unsigned char *done;  /* done[item] = 1 once the item is finished (each written by one thread) */
     pn_progress progress;
 } job;
@@ -151,7 +153,8 @@ static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
         }
         pn_accum3 eye;
         trace_eye(jb, pixel, ph, 0, px, py, &eye, tc);
-        pn_accum3_moments(&eye, mean, var);
+        if (eye.n == jb->pixel_n && jb->pixel_n >= 2) pn_accum3_moments_inv(&eye, jb->inv_n, jb->inv_n1, mean, var);
+        else pn_accum3_moments(&eye, mean, var);
         if (!finite3(mean)) ++tc->bad_samples;
     } else {
         pn_accum3 pooled, replicas;
@@ -192,7 +195,7 @@ static void run_tile(job *jb, size_t t) {
     int tx = (int)(t % jb->tiles_x), ty = (int)(t / jb->tiles_x);
     int x1 = (tx + 1) * TILE < jb->cam.width ? (tx + 1) * TILE : jb->cam.width;
     int y1 = (ty + 1) * TILE < jb->cam.height ? (ty + 1) * TILE : jb->cam.height;
-    tile_counts tc = {0, {0, 0}, 0, 0, -1};
+    tile_counts tc = {.first_bad = -1};
     for (int j = ty * TILE; j < y1; ++j)
         for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, &tc);
     job_add_counts(jb, &tc);
@@ -205,7 +208,7 @@ static void run_probe_block(job *jb, size_t b) {
     const pn_render_settings *s = &it->s;
     size_t end = (b + 1) * PROBE_BLOCK < jb->nprobes ? (b + 1) * PROBE_BLOCK : jb->nprobes;
     const double one[3] = {1.0, 1.0, 1.0};
-    tile_counts tc = {0, {0, 0}, 0, 0, -1};
+    tile_counts tc = {.first_bad = -1};
     for (size_t i = b * PROBE_BLOCK; i < end; ++i) {
         pn_accum3 acc;
         pn_accum3_reset(&acc);
@@ -313,6 +316,10 @@ static void job_init(job *jb, const pn_integrator *it, size_t nitems, uint64_t u
     jb->seed_hash = pn_rng_key_a(s->seed);
     pn_pattern_init(&jb->shadow_pat, s->pattern, s->shadow_rays, 0, false);
     pn_pattern_init(&jb->eye_pat, s->pattern, s->spp, 0, false);
+    /* The usual count of a pixel's samples; a pixel with another count (several passes of
+     * selection "all", a planted NaN) takes the general pn_accum3_moments. */
+    jb->pixel_n = (uint64_t)s->shadow_rays;
+    if (jb->pixel_n >= 2) jb->inv_n = 1.0 / (double)jb->pixel_n, jb->inv_n1 = 1.0 / ((double)jb->pixel_n - 1.0);
     pn_progress_init(&jb->progress, label, units, quiet);
 }
 

@@ -135,14 +135,16 @@ static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim 
                 box_negative(f, r * D0 + c[k][0], r * D1 + c[k][1], r * D2 + c[k][2]))
                 return;
     }
+    /* The linear forms as fused multiply-adds (simd.h: the same bits in every version, and
+     * each form rounded twice instead of four times, well inside box_negative's margin). */
     for (int j = 0; j < n; ++j) {
-        double D = D0 + s[j] * D1 + t[j] * D2;
-        double U = u0 + s[j] * u1 + t[j] * u2, V = v0 + s[j] * v1 + t[j] * v2;
+        double D = pn_fma(t[j], D2, pn_fma(s[j], D1, D0));
+        double U = pn_fma(t[j], u2, pn_fma(s[j], u1, u0)), V = pn_fma(t[j], v2, pn_fma(s[j], v1, v0));
         int inside;
         if (kind == 0) inside = (U >= 0.0) & (U <= D) & (V >= 0.0) & (V <= D);
         else if (kind == 1) inside = (U >= 0.0) & (V >= 0.0) & (U + V <= D);
         else {
-            double W = w0 + s[j] * w1 + t[j] * w2;
+            double W = pn_fma(t[j], w2, pn_fma(s[j], w1, w0));
             inside = U * U + V * V + W * W <= r2 * (D * D);
         }
         g[j] = (D > dmin) & inside ? 0.0 : g[j];
