@@ -33,11 +33,28 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
 #define FTZ_DAZ 0x8040u       /* MXCSR flush-to-zero (bit 15) and denormals-are-zero (bit 6) */
 #define PACKET 16
 #define CHUNK 64              /* rays set up per MXCSR switch */
+/* Certain hits (certain_hit): Embree's float error in a hit's distance to an edge and in t |D|,
+ * in units of 2^-24 (far + |org| + |dir|) / cos, assumed at most ERR_K (times tri_fast's factors
+ * for the edge distances, at most T_FACTOR for t): a forward error analysis of its Moeller-
+ * Trumbore test (C = v0 - O, R = C x D, U = R.e2, den = Ng.D, ~6 roundings each, rcp with one
+ * Newton step) plus the rounding of vertices and rays to float gives ~50. */
+#define ERR_K 128.0
+#define T_FACTOR 4.0
+#define FAST_COS_MIN2 (1.0 / 64.0) /* squared: below cos 1/8 the float hit point is too unsure */
+
+/* Per triangle of a triangle geometry (primID order): a float hit whose barycentric l_j of the
+ * fattened float triangle is >= alpha + beta_j e for j = 0, 1, 2 (e = certain_hit's float error
+ * bound, a distance) lies inside our double triangle, so the double test would say blocked
+ * (tri_fast_of). alpha = INFINITY: never certain. */
+typedef struct tri_fast {
+    float alpha, beta[3];
+} tri_fast;
 
 /* One Embree geometry: its primIDs map to our primitive indices through ids. */
 typedef struct geom_desc {
     const pn_embree *e;
     const int32_t *ids;
+    const tri_fast *fast; /* triangle geometry only, else NULL */
 } geom_desc;
 
 struct pn_embree {
@@ -45,8 +62,10 @@ struct pn_embree {
     RTCScene scene;
     const pn_prim *prims;
     double margin;
+    double far;      /* largest |coordinate vector| of any primitive's box corner */
     unsigned *bit;   /* per primitive: its mask bit, or 0 when it shares a geometry */
     int32_t *ids;    /* primitive indices, grouped by geometry */
+    tri_fast *fast;  /* parallel to ids (used for triangle geometries) */
     geom_desc desc[MASKED_MAX + 3];
     int ndesc;
 };
@@ -59,6 +78,8 @@ typedef struct query_ctx {
     int32_t self;
     const double *yx, *yy, *yz;
     const int32_t *target;
+    double margin;
+    double err_unit, err_far; /* certain_hit: e = err_unit (err_far + |dir|) / cos */
     unsigned caller_csr, embree_csr;
 } query_ctx;
 
@@ -76,16 +97,58 @@ static bool blocks(const query_ctx *q, int32_t prim, unsigned j) {
 static inline float *ray_f(struct RTCRayN *r, unsigned N, int k, unsigned i) { return (float *)r + k * N + i; }
 static inline unsigned ray_id(struct RTCRayN *r, unsigned N, unsigned i) { return ((unsigned *)r)[10 * N + i]; }
 static inline unsigned hit_prim(struct RTCHitN *h, unsigned N, unsigned i) { return ((unsigned *)h)[5 * N + i]; }
+/* Field k of lane i of a hit packet: Ng xyz (unnormalised), u, v. */
+static inline float hit_f(struct RTCHitN *h, unsigned N, int k, unsigned i) { return ((float *)h)[k * N + i]; }
 
-/* Occlusion filter of triangle and quad geometry: a float candidate counts only when the double
- * test agrees. */
+/* True when Embree's float hit of lane i on triangle f is certain to pass the double test (not
+ * near an edge of our triangle, nor near either end of the segment, nor grazing), so it needs
+ * neither the double re-test nor our 192-byte primitive record. Float ray: O = org - delta d,
+ * D = d (rounded), delta |d| = margin; hit at t (the filter's tfar) with barycentrics (w, u, v).
+ * With cos = |Ng.D| / |Ng||D| >= 1/8, e = err_unit (far + |org| + |D|) / cos bounds (ERR_K) the
+ * float error of the hit's distances to the edges (times tri_fast's factors) and of t |D| (times
+ * T_FACTOR), against the exact crossing of our segment with our triangle's plane; so:
+ *   - l_j >= alpha + beta_j e: the crossing is inside our triangle by > 0 (tri_fast);
+ *   - t |D| >= T e + 3 margin and (1 - t) |D| >= T e + margin: the crossing parameter s of the
+ *     segment satisfies s |d| >= margin and (1 - s) |d| >= margin, so s is in (0, 1) and the
+ *     segment ends are >= margin cos >> eps from the plane (intersect.h's end rule).
+ * Conservative under FTZ/DAZ: a flushed value only fails a test. Inputs are floats, so the
+ * products below are exact in double. */
+static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r, struct RTCHitN *h, unsigned N,
+                        unsigned i) {
+    double alpha = f->alpha;
+    if (!(alpha < 1.0)) return false;
+    double nx = hit_f(h, N, 0, i), ny = hit_f(h, N, 1, i), nz = hit_f(h, N, 2, i);
+    double dx = *ray_f(r, N, 4, i), dy = *ray_f(r, N, 5, i), dz = *ray_f(r, N, 6, i);
+    double nd = nx * dx + ny * dy + nz * dz, nn = nx * nx + ny * ny + nz * nz, dd = dx * dx + dy * dy + dz * dz;
+    if (!(nd * nd >= FAST_COS_MIN2 * nn * dd)) return false;
+    double len = sqrt(dd);
+    double e = q->err_unit * (q->err_far + len) * sqrt(nn * dd) / fabs(nd) * (1.0 + 0x1p-30);
+    double u = hit_f(h, N, 3, i), v = hit_f(h, N, 4, i);
+    if (!(1.0 - u - v >= alpha + f->beta[0] * e && u >= alpha + f->beta[1] * e && v >= alpha + f->beta[2] * e))
+        return false;
+    double t = *ray_f(r, N, 8, i), et = T_FACTOR * e;
+    return t * len >= et + 3.0 * q->margin && (1.0 - t) * len >= et + q->margin;
+}
+
+/* Occlusion filter of triangle and quad geometry: a float candidate counts only when it is a
+ * certain hit or the double test agrees. The caller's MXCSR is restored only for double tests. */
 static void occlusion_filter(const struct RTCFilterFunctionNArguments *a) {
     const geom_desc *gd = a->geometryUserPtr;
     const query_ctx *q = (const query_ctx *)a->context;
-    _mm_setcsr(q->caller_csr);
-    for (unsigned i = 0; i < a->N; ++i)
-        if (a->valid[i] && !blocks(q, gd->ids[hit_prim(a->hit, a->N, i)], ray_id(a->ray, a->N, i))) a->valid[i] = 0;
-    _mm_setcsr(q->embree_csr);
+    bool caller_csr = false;
+    for (unsigned i = 0; i < a->N; ++i) {
+        if (!a->valid[i]) continue;
+        unsigned id = hit_prim(a->hit, a->N, i), j = ray_id(a->ray, a->N, i);
+        int32_t prim = gd->ids[id];
+        if (prim == q->self || prim == q->target[j]) {
+            a->valid[i] = 0;
+            continue;
+        }
+        if (gd->fast && certain_hit(q, &gd->fast[id], a->ray, a->hit, a->N, i)) continue;
+        if (!caller_csr) _mm_setcsr(q->caller_csr), caller_csr = true;
+        if (!blocks(q, prim, j)) a->valid[i] = 0;
+    }
+    if (caller_csr) _mm_setcsr(q->embree_csr);
 }
 
 /* Disks and spheres: Embree traverses their boxes, the test is ours. */
@@ -144,6 +207,41 @@ static int polygon_of(const pn_prim *p, pn_vec3 *v) {
     return 4;
 }
 
+/* tri_fast of our triangle (vertices v, normal n) as Embree sees it (fattened float vertices vf).
+ * s_j, the signed distance (inside > 0) to edge j (opposite vertex j) of our triangle, is affine
+ * in the barycentrics l of vf: s_j = sum_k l_k s_j(vf_k) >= l_j a + (1 - l_j) b with a = s_j(vf_j)
+ * (the height, ~h_j) and b = min over the other two s_j(vf_k) (~ -margin), as l >= 0 sums to 1.
+ * So l_j >= (-b + E_j) / (a - b) puts the point inside by E_j. Embree's error in s_j (Moeller-
+ * Trumbore): e for the barycentrics it computes (u, v), (l_j+1 + l_j+2) / l_j times that for the
+ * one it derives (w = 1 - u - v; l_i: edge lengths; any vertex may be its v0), plus a term from
+ * the rounding of Ng that scales the hit's offset from v0 (lmax^3 / (2 area far), tiny for mesh
+ * triangles). Rounded up: conservative. */
+static tri_fast tri_fast_of(const pn_vec3 *v, const pn_vec3 n, const float *vf, double far) {
+    const tri_fast never = {INFINITY, {INFINITY, INFINITY, INFINITY}};
+    pn_vec3 f[3];
+    double l[3], lmax = 0.0;
+    for (int k = 0; k < 3; ++k) f[k] = pn_v3(vf[3 * k], vf[3 * k + 1], vf[3 * k + 2]);
+    for (int k = 0; k < 3; ++k) lmax = fmax(lmax, l[k] = pn_length(pn_sub(f[(k + 2) % 3], f[(k + 1) % 3])));
+    double area2 = pn_length(pn_cross(pn_sub(f[1], f[0]), pn_sub(f[2], f[0])));
+    double G = lmax * lmax * lmax / (area2 * far);
+    if (!(G < 1.0) || !(far > 0.0)) return never;
+    tri_fast r = {0.0f, {0.0f, 0.0f, 0.0f}};
+    double alpha = 0.0;
+    for (int j = 0; j < 3; ++j) {
+        pn_vec3 a = v[(j + 1) % 3], inward = pn_normalize(pn_cross(n, pn_sub(v[(j + 2) % 3], a)));
+        if (pn_dot(inward, pn_sub(v[j], a)) < 0.0) inward = pn_scale(inward, -1.0);
+        double top = pn_dot(inward, pn_sub(f[j], a));
+        double low = fmin(pn_dot(inward, pn_sub(f[(j + 1) % 3], a)), pn_dot(inward, pn_sub(f[(j + 2) % 3], a)));
+        double span = top - low, F = (l[(j + 1) % 3] + l[(j + 2) % 3]) / l[j];
+        if (!(span > 0.0) || !(F < 1e6)) return never;
+        alpha = fmax(alpha, -low / span);
+        r.beta[j] = round_up((F + G) / span * (1.0 + 0x1p-20));
+    }
+    if (!(alpha < 0.25)) return never;
+    r.alpha = round_up(alpha * (1.0 + 0x1p-20) + 0x1p-40);
+    return r;
+}
+
 static enum RTCGeometryType rtc_type(pn_prim_type t) {
     return t == PN_PRIM_TRIANGLE ? RTC_GEOMETRY_TYPE_TRIANGLE
          : t == PN_PRIM_PARALLELOGRAM ? RTC_GEOMETRY_TYPE_QUAD : RTC_GEOMETRY_TYPE_USER;
@@ -155,6 +253,7 @@ static void add_geometry(pn_embree *e, enum RTCGeometryType type, const int32_t 
     geom_desc *gd = &e->desc[e->ndesc++];
     gd->e = e;
     gd->ids = ids;
+    gd->fast = type == RTC_GEOMETRY_TYPE_TRIANGLE ? &e->fast[ids - e->ids] : NULL;
     RTCGeometry geo = rtcNewGeometry(e->dev, type);
     if (!geo) return; /* the device error is checked after the commit */
     if (type == RTC_GEOMETRY_TYPE_USER) {
@@ -176,6 +275,7 @@ static void add_geometry(pn_embree *e, enum RTCGeometryType type, const int32_t 
             pn_vec3 v[4];
             polygon_of(&e->prims[ids[i]], v);
             fatten(v, k, e->margin, vb + 3 * k * i);
+            if (k == 3) e->fast[ids - e->ids + i] = tri_fast_of(v, e->prims[ids[i]].n, vb + 3 * k * i, e->far);
             for (int c = 0; c < k; ++c) ib[k * i + c] = (unsigned)(k * i + c);
         }
         rtcSetGeometryOccludedFilterFunction(geo, occlusion_filter);
@@ -191,8 +291,9 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
     *out = NULL;
     if (n > 0xfffffffu) return pn_error_set(err, PN_EXIT_BAD_INPUT, "too many primitives for Embree: %zu", n);
     pn_embree *e = calloc(1, sizeof *e);
-    if (!e || !(e->bit = calloc(n ? n : 1, sizeof *e->bit)) || !(e->ids = malloc((n ? n : 1) * sizeof *e->ids))) {
-        if (e) free(e->bit);
+    if (!e || !(e->bit = calloc(n ? n : 1, sizeof *e->bit)) || !(e->ids = malloc((n ? n : 1) * sizeof *e->ids)) ||
+        !(e->fast = malloc((n ? n : 1) * sizeof *e->fast))) {
+        if (e) free(e->bit), free(e->ids);
         free(e);
         return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for the Embree scene (%zu primitives)", n);
     }
@@ -204,6 +305,9 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
         lo = pn_vmin(lo, a);
         hi = pn_vmax(hi, b);
     }
+    /* far bounds |v| of every vertex: each coordinate is within max(|lo_k|, |hi_k|). */
+    pn_vec3 big = pn_vmax(pn_v3(fabs(lo.x), fabs(lo.y), fabs(lo.z)), pn_v3(fabs(hi.x), fabs(hi.y), fabs(hi.z)));
+    e->far = n ? pn_length(big) : 0.0;
     e->margin = n ? ldexp(fmax(pn_length(lo), pn_length(hi)) + pn_length(pn_sub(hi, lo)), -17) : 0.0;
     e->dev = rtcNewDevice(NULL);
     if (!e->dev) {
@@ -248,6 +352,7 @@ void pn_embree_free(pn_embree *e) {
     if (e->dev) rtcReleaseDevice(e->dev);
     free(e->bit);
     free(e->ids);
+    free(e->fast);
     free(e);
 }
 
@@ -261,6 +366,9 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
     q.self = self;
     q.yx = yx, q.yy = yy, q.yz = yz;
     q.target = target;
+    q.margin = e->margin;
+    q.err_unit = ERR_K * 0x1p-24;
+    q.err_far = e->far * (1.0 + 0x1p-20) + pn_length(org) * (1.0 + 0x1p-20) + 16.0 * e->margin; /* fattened vertices move <= 8 margin, O by margin */
     q.caller_csr = _mm_getcsr();
     q.embree_csr = q.caller_csr | FTZ_DAZ;
     unsigned self_bit = self >= 0 ? e->bit[self] : 0;

@@ -353,6 +353,112 @@ static void test_render_embree_matches_bvh(void **st) {
         }
 }
 
+/* A mesh of 2 x 30 x 30 triangles, tilted and bumpy (normals vary), with one row of slivers
+ * (aspect ~20), over the ground, under a light: the scale of the heavy benchmark. */
+static pn_scene certain_scene(void) {
+    enum { G = 30 };
+    size_t cap = 1 << 20, len = 0;
+    char *j = malloc(cap);
+    len = append(j, len, cap,
+                 "{\"format\":\"penumbra-scene/1\",\"camera\":{\"type\":\"orthographic\",\"eye\":[0,0,10],"
+                 "\"look_at\":[0,0,0],\"up\":[0,1,0],\"width\":4,\"height\":4},\"film\":{\"width\":8,\"height\":8},"
+                 "\"materials\":{\"m\":{\"albedo\":[0.5,0.5,0.5]}},\"shapes\":["
+                 "{\"type\":\"parallelogram\",\"origin\":[-2,-2,0],\"edge1\":[4,0,0],\"edge2\":[0,4,0],\"material\":\"m\"},"
+                 "{\"type\":\"mesh\",\"material\":\"m\",\"positions\":[");
+    /* Triangle soup: each triangle shrunk by 5 % towards its centroid, so that a segment just
+     * outside an edge passes through a gap, not through the neighbour. */
+    static const int corner[2][3][2] = {{{0, 0}, {1, 0}, {1, 1}}, {{0, 0}, {1, 1}, {0, 1}}};
+    for (int r = 0; r < G; ++r)
+        for (int c = 0; c < G; ++c)
+            for (int h = 0; h < 2; ++h) {
+                pn_vec3 v[3], m = pn_v3(0, 0, 0);
+                for (int k = 0; k < 3; ++k) {
+                    int rr = r + corner[h][k][1], cc = c + corner[h][k][0];
+                    double x = -0.6 + 1.2 * cc / G, y = -0.6 + 1.2 * rr / G;
+                    if (rr == G / 2 + 1) y = -0.6 + 1.2 * (G / 2) / G + 0.003; /* the sliver row */
+                    v[k] = pn_v3(x, y, 1.0 + 0.3 * x + 0.05 * sin(9.0 * x) * cos(7.0 * y));
+                    m = pn_add(m, pn_scale(v[k], 1.0 / 3.0));
+                }
+                for (int k = 0; k < 3; ++k) {
+                    pn_vec3 w = pn_add(m, pn_scale(pn_sub(v[k], m), 0.95));
+                    len = append(j, len, cap, "%s[%.17g,%.17g,%.17g]", r || c || h || k ? "," : "", w.x, w.y, w.z);
+                }
+            }
+    len = append(j, len, cap, "],\"indices\":[");
+    for (int i = 0; i < 2 * G * G; ++i) len = append(j, len, cap, "%s[%d,%d,%d]", i ? "," : "", 3 * i, 3 * i + 1, 3 * i + 2);
+    len = append(j, len, cap,
+                 "]}],\"lights\":[{\"type\":\"parallelogram\",\"origin\":[-0.5,-0.5,2],\"edge1\":[0,1,0],"
+                 "\"edge2\":[1,0,0],\"radiance\":[20,20,20]}]}");
+    pn_scene s = load(j);
+    free(j);
+    return s;
+}
+
+/* Embree's float hits taken without the double re-test (visibility_embree.c's certain_hit) must
+ * be certain: segments through mesh triangles at 1e-11 .. 1e-4 inside or outside an edge (near a
+ * vertex half the time), and segments ending or starting 1e-12 .. 1e-4 before or past a
+ * triangle's plane, at angles down to cos 0.05. Embree must agree with the exact double loop on
+ * every one: a too-loose rule (no fattening margin in tri_fast, no float error bound, no end
+ * rule) reports false blockers here. Fixed seed: deterministic. */
+static void test_embree_certain_hits(void **st) {
+    (void)st;
+    if (!pn_embree_available()) skip();
+    pn_scene s = certain_scene();
+    pn_error err = {0};
+    pn_world *ref, *emb;
+    assert_int_equal(pn_world_build_ex(&s, PN_VIS_BRUTE_FORCE, &ref, &err), 0);
+    assert_int_equal(pn_world_build_ex(&s, PN_VIS_EMBREE, &emb, &err), 0);
+    const pn_prim *prims = pn_world_prims(ref);
+    pn_rng rng = pn_rng_make(77);
+    long tested[2] = {0}, blocked[2] = {0}, fp[2] = {0}, fn[2] = {0};
+    for (int i = 0; i < 40000; ++i) {
+        int kind = i % 2; /* 0: near an edge, 1: near an end */
+        int32_t k = 1 + (int32_t)(pn_rng_next(&rng) * 1800) % 1800;
+        const pn_prim *p = &prims[k];
+        pn_vec3 q;
+        if (kind == 0) {
+            double off = log_uniform(&rng, 1e-11, 1e-4) * (pn_rng_next(&rng) < 0.5 ? -1 : 1);
+            q = near_edge(p, off, &rng);
+            if (pn_rng_next(&rng) < 0.5) { /* near a vertex: pull q along the edge towards p->p */
+                double f = log_uniform(&rng, 1e-6, 1e-1);
+                q = pn_add(pn_scale(q, f), pn_scale(p->p, 1.0 - f));
+                q = pn_madd(q, pn_normalize(pn_add(p->a, p->b)), off);
+            }
+        } else {
+            q = point_on(p, &rng);
+        }
+        /* a direction at |cos| 0.05 .. 1 to the normal, either side */
+        pn_vec3 t, b;
+        pn_basis(p->n, &t, &b);
+        double c = 0.05 + 0.95 * pn_rng_next(&rng), sn = sqrt(1.0 - c * c), phi = 2.0 * PN_PI * pn_rng_next(&rng);
+        pn_vec3 dir = pn_add(pn_scale(p->n, pn_rng_next(&rng) < 0.5 ? c : -c),
+                             pn_add(pn_scale(t, sn * cos(phi)), pn_scale(b, sn * sin(phi))));
+        double l1 = 0.2 + 0.8 * pn_rng_next(&rng), l2 = 0.2 + 0.8 * pn_rng_next(&rng);
+        if (kind == 1) l2 = log_uniform(&rng, 1e-12, 1e-4) * (pn_rng_next(&rng) < 0.5 ? -1 : 1);
+        pn_vec3 x = pn_madd(q, dir, l1), y = pn_madd(q, dir, -l2);
+        if (kind == 1 && pn_rng_next(&rng) < 0.5) { pn_vec3 tmp = x; x = y, y = tmp; } /* starts near the plane */
+        bool want = pn_world_occluded(ref, x, y, -1, -1), got = pn_world_occluded(emb, x, y, -1, -1);
+        tested[kind]++, blocked[kind] += want;
+        if (got && !want) {
+            fp[kind]++;
+            if (fp[kind] <= 3)
+                print_error("false blocker: x=(%.17g,%.17g,%.17g) y=(%.17g,%.17g,%.17g) via triangle %d\n", x.x, x.y, x.z,
+                            y.x, y.y, y.z, k);
+        }
+        fn[kind] += want && !got;
+    }
+    for (int kind = 0; kind < 2; ++kind) {
+        print_message("%s: %ld segments, %ld blocked, embree false +%ld -%ld\n", kind ? "near an end" : "near an edge",
+                      tested[kind], blocked[kind], fp[kind], fn[kind]);
+        assert_true(blocked[kind] > tested[kind] / 4 && blocked[kind] < tested[kind] * 3 / 4);
+        assert_int_equal(fp[kind], 0);
+        assert_int_equal(fn[kind], 0);
+    }
+    pn_world_free(emb);
+    pn_world_free(ref);
+    pn_scene_free(&s);
+}
+
 /* AUTO picks brute force up to 48 primitives and Embree (or the BVH without it) beyond. */
 static void test_auto_choice(void **st) {
     (void)st;
@@ -385,6 +491,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_backends_agree),
         cmocka_unit_test(test_render_embree_matches_bvh),
+        cmocka_unit_test(test_embree_certain_hits),
         cmocka_unit_test(test_auto_choice),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
