@@ -108,11 +108,16 @@ static inline void pn_lanes_add(pn_lanes *restrict l, const double *restrict y, 
         }
 }
 
-/* The lanes' sums in lane order. */
+/* The lanes' sums in a fixed tree order: lane i + 4 added to lane i, then i + 2 to i, then 1 to
+ * 0 (halving a vector at each step). The sequential sum was a chain of eight dependent adds per
+ * sum, latency the pixel waited for. */
+_Static_assert(PN_ACCUM_LANES == 8, "pn_lanes_total's tree is written for 8 lanes");
+static inline double pn_lanes_tree(const double *v) {
+    double a0 = v[0] + v[4], a1 = v[1] + v[5], a2 = v[2] + v[6], a3 = v[3] + v[7];
+    return (a0 + a2) + (a1 + a3);
+}
 static inline void pn_lanes_total(const pn_lanes *l, double *s1, double *s2) {
-    double a = 0.0, b = 0.0;
-    for (int i = 0; i < PN_ACCUM_LANES; ++i) a += l->s1[i], b += l->s2[i];
-    *s1 = a, *s2 = b;
+    *s1 = pn_lanes_tree(l->s1), *s2 = pn_lanes_tree(l->s2);
 }
 
 /* RGB samples of one call in lanes (the estimators' block loops): channel c's lanes are shifted
@@ -141,13 +146,15 @@ static inline void pn_lanes3_add(pn_lanes3 *a, double *const y[3], int n, const 
 
 /* Merges the call's samples into acc (shifted sums, accum.h's merge). */
 static inline void pn_lanes3_merge_into(const pn_lanes3 *a, pn_accum3 *acc) {
-    pn_accum3 out;
-    out.n = a->n;
+    /* Into an empty acc directly (what the merge would copy): a struct copy of the freshly
+     * stored sums reads them with wide loads that stall on store forwarding. */
+    pn_accum3 out, *dst = acc->n == 0 ? acc : &out;
+    dst->n = a->n;
     for (int c = 0; c < 3; ++c) {
-        out.k[c] = a->k[c];
-        pn_lanes_total(&a->lanes[c], &out.s1[c], &out.s2[c]);
+        dst->k[c] = a->k[c];
+        pn_lanes_total(&a->lanes[c], &dst->s1[c], &dst->s2[c]);
     }
-    pn_accum3_merge(acc, &out);
+    if (dst == &out) pn_accum3_merge(acc, &out);
 }
 
 static inline double pn_accum3_mean(const pn_accum3 *a, int c) {

@@ -166,15 +166,16 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
         pn_lanes3_add(&lanes, (double *const[3]){f[0], f[1], f[2]}, nb, scale);
     }
     if (scalar) {
-        pn_accum3 out;
+        /* Into an empty acc directly, as in pn_lanes3_merge_into (store forwarding). */
+        pn_accum3 out, *dst = acc->n == 0 ? acc : &out;
         double s1, s2;
         pn_lanes_total(&scalar_lanes, &s1, &s2);
-        out.n = (uint64_t)pattern->count;
+        dst->n = (uint64_t)pattern->count;
         for (int c = 0; c < 3; ++c) {
             double a = ls->info[0].light->radiance[c] * scale[c];
-            out.k[c] = a * scalar_k, out.s1[c] = a * s1, out.s2[c] = a * a * s2;
+            dst->k[c] = a * scalar_k, dst->s1[c] = a * s1, dst->s2[c] = a * a * s2;
         }
-        pn_accum3_merge(acc, &out);
+        if (dst == &out) pn_accum3_merge(acc, &out);
     } else {
         pn_lanes3_merge_into(&lanes, acc);
     }
