@@ -30,6 +30,9 @@ static const char usage[] =
     "  --pixel-sampling X    center | jittered\n"
     "  --light-selection X   power | uniform | all\n"
     "  --mis-heuristic X     balance | power\n"
+    "  --solid-angle-switch R  solid-angle estimator: shading points where every light's\n"
+    "                        area/solid-angle density ratio spread is <= R (>= 1) are sampled by\n"
+    "                        area (cheaper, same expectation); 1 = pure solid-angle (default 1000)\n"
     "  --seed K              random seed (non-negative integer)\n"
     "  --resolution WxH      override the film size\n"
     "  --disk-warp W         polar | concentric | rejection | naive (naive is WRONG: planted bias)\n"
@@ -49,7 +52,7 @@ static const char usage[] =
 enum {
     OPT_SPP = 256, OPT_SHADOW, OPT_LS, OPT_PATTERN, OPT_FIXED, OPT_RANDOM, OPT_PIXEL, OPT_SEL, OPT_MIS,
     OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES, OPT_VIS,
-    OPT_MAXMEM, OPT_PARTIAL
+    OPT_MAXMEM, OPT_PARTIAL, OPT_SASWITCH
 };
 
 static const struct option long_opts[] = {
@@ -65,6 +68,7 @@ static const struct option long_opts[] = {
     {"quiet", no_argument, 0, OPT_QUIET},         {"probes", required_argument, 0, OPT_PROBES},
     {"visibility", required_argument, 0, OPT_VIS}, {"max-memory", required_argument, 0, OPT_MAXMEM},
     {"partial-on-interrupt", no_argument, 0, OPT_PARTIAL}, {"help", no_argument, 0, 'h'},
+    {"solid-angle-switch", required_argument, 0, OPT_SASWITCH},
     {0, 0, 0, 0}};
 
 /* What the user asked for on the command line; -1 / NULL = not given (scene default). */
@@ -75,6 +79,7 @@ typedef struct render_args {
     bool seed_given, quiet, partial, max_memory_given;
     uint64_t seed, max_memory; /* max_memory 0: no limit */
     double exposure;
+    double sa_switch; /* --solid-angle-switch (default PN_SA_SWITCH_DEFAULT) */
     pn_disk_warp disk_warp;
     pn_triangle_warp tri_warp;
     pn_visibility visibility;
@@ -88,6 +93,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
     memset(a, 0, sizeof *a);
     a->spp = a->shadow_rays = a->threads = a->width = -1;
     a->light_sampling = a->pattern = a->pixel_sampling = a->light_selection = a->mis_heuristic = a->fixed = -1;
+    a->sa_switch = PN_SA_SWITCH_DEFAULT;
     if (pn_cli_check_long_options("render", argc, argv, long_opts, err)) return -1;
     optind = 1;
     opterr = 0;
@@ -138,6 +144,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_PROBES: a->probes = v; break;
         case OPT_MAXMEM: rc = pn_cli_size("--max-memory", v, &a->max_memory, err); a->max_memory_given = true; break;
         case OPT_PARTIAL: a->partial = true; break;
+        case OPT_SASWITCH: rc = pn_cli_double("--solid-angle-switch", v, 1.0, 1e12, &a->sa_switch, err); break;
         case OPT_VIS: rc = pn_visibility_parse(v, &a->visibility) ? bad_choice(err, "--visibility", v, "auto|brute-force|bvh|embree") : 0; break;
         case 'h': fputs(usage, stdout); exit(0);
         case ':': return pn_error_set(err, PN_EXIT_BAD_INPUT, "option %s needs a value", argv[optind - 1]);
@@ -189,7 +196,7 @@ static void render_memory(const pn_scene *sc, const render_args *a, size_t nprob
 
 static json_t *options_json(const pn_scene *sc, const render_args *a) {
     const pn_render_settings *s = &sc->render;
-    return json_pack("{s:i, s:i, s:s, s:s, s:b, s:s, s:s, s:s, s:I, s:s, s:s, s:i, s:i}",
+    json_t *o = json_pack("{s:i, s:i, s:s, s:s, s:b, s:s, s:s, s:s, s:I, s:s, s:s, s:i, s:i}",
                      "spp", s->spp, "shadow_rays", s->shadow_rays, "light_sampling",
                      pn_light_sampling_name(s->light_sampling), "pattern", pn_pattern_name(s->pattern),
                      "fixed_pattern", s->fixed_pattern, "pixel_sampling", pn_pixel_sampling_name(s->pixel_sampling),
@@ -197,6 +204,8 @@ static json_t *options_json(const pn_scene *sc, const render_args *a) {
                      pn_mis_heuristic_name(s->mis_heuristic), "seed", (json_int_t)s->seed, "disk_warp",
                      pn_disk_warp_name(a->disk_warp), "triangle_warp", pn_triangle_warp_name(a->tri_warp),
                      "width", sc->film.width, "height", sc->film.height);
+    json_object_set_new(o, "solid_angle_switch", json_real(a->sa_switch));
+    return o;
 }
 
 static int write_json(pn_atomic *f, json_t *root, pn_error *err) {
@@ -257,10 +266,14 @@ static double mean_relative_variance(const pn_image *img) {
 
 static json_t *stats_json(const pn_render_stats *st, int threads) {
     double sps = st->wall_s > 0 ? (double)st->shadow_rays / st->wall_s : 0.0;
-    return json_pack("{s:i, s:f, s:f, s:I, s:I, s:f, s:s, s:I}", "threads", threads, "wall_seconds", st->wall_s,
+    json_t *o = json_pack("{s:i, s:f, s:f, s:I, s:I, s:f, s:s, s:I}", "threads", threads, "wall_seconds", st->wall_s,
                      "cpu_seconds", st->cpu_s, "eye_rays", (json_int_t)st->eye_rays, "shadow_rays",
                      (json_int_t)st->shadow_rays, "samples_per_second", sps, "variance_estimator",
                      st->variance_estimator, "solid_angle_fallbacks", (json_int_t)st->fallbacks);
+    /* Shading points the solid-angle estimator sent to the area kernel; null if not counted. */
+    json_object_set_new(o, "solid_angle_switched_points", st->switched_points == PN_RENDER_NOT_COUNTED
+                                                              ? json_null() : json_integer((json_int_t)st->switched_points));
+    return o;
 }
 
 static int write_probes_csv(pn_atomic *f, const pn_probe *pr, size_t n, double (*E)[3], double (*se)[3],
@@ -373,6 +386,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     int rc = -1;
     bool partial = false;
     pn_render_stats st;
+    st.switched_points = PN_RENDER_NOT_COUNTED;
     outputs out;
     memset(&out, 0, sizeof out);
     if (!json_path || !cmd) {
@@ -385,6 +399,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     if (pn_mem_check(&mem, a.max_memory, a.max_memory_given, err)) goto done;
     if (pn_world_build_ex(&sc, a.visibility, &world, err)) goto done;
     if (pn_integrator_init(&it, &sc, world, &sc.render, a.disk_warp, a.tri_warp, err)) goto done;
+    it.sa_switch_ratio = a.sa_switch;
     it_ok = true;
     if (a.partial) install_partial_handler();
     else pn_atomic_install_signal_cleanup();

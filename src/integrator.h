@@ -43,7 +43,15 @@ typedef struct pn_integrator {
     pn_lights lights;
     pn_render_settings s;
     pn_planted_bias bias;
+    /* Solid-angle estimator (not MIS): a shading point where every light's area-to-solid-angle
+     * Jacobian spread is at most this is sampled by area, and so is a single light within it
+     * (integrator_sa.c, docs/sampling.md s.3); 1 = pure solid-angle sampling. Set to
+     * PN_SA_SWITCH_DEFAULT by pn_integrator_init; `render --solid-angle-switch R` overrides it. */
+    double sa_switch_ratio;
 } pn_integrator;
+
+/* The default of sa_switch_ratio, chosen by measurement (docs/sampling.md s.3). */
+#define PN_SA_SWITCH_DEFAULT 1000.0
 
 int pn_integrator_init(pn_integrator *it, const pn_scene *scene, const pn_world *world,
                        const pn_render_settings *s, pn_disk_warp dw, pn_triangle_warp tw, pn_error *err);
@@ -56,6 +64,7 @@ enum { PN_STREAM_EYE = 1, PN_STREAM_SHADOW = 2, PN_STREAM_SELECT = 3 };
 typedef struct pn_sample_counts {
     uint64_t rays;      /* shadow rays and traced rays */
     uint64_t fallbacks; /* solid-angle samples that fell back to area sampling (solid_angle.h) */
+    uint64_t switched_points; /* solid-angle shading points sampled by area (sa_switch_ratio) */
 } pn_sample_counts;
 
 /* Adds pattern->count samples of E at x (unit normal n facing the side being lit, lying on

@@ -9,9 +9,11 @@
 #include "simd.h"
 #include "solid_angle.h"
 
-/* The switch to area sampling (solid_angle.h, pn_sa_switch_to_area): a light whose
- * area-to-solid-angle Jacobian varies by at most this factor over it, seen from x, is sampled
- * by area. Set from the crossover measured in docs/sampling.md. */
+/* The per-light switch to area sampling inside the solid-angle path (solid_angle.h,
+ * pn_sa_switch_to_area): a light whose area-to-solid-angle Jacobian varies by at most this factor
+ * over it, seen from x, is sampled by area. Off: it saves only the warp's ~5 ns of a ~20 ns
+ * sample (docs/sampling.md s.3); the cost-aware choice of kernel per shading point below
+ * (sa_switch_ratio) is what pays. */
 #ifndef PN_SA_SWITCH_RATIO
 #define PN_SA_SWITCH_RATIO 1.0
 #endif
@@ -26,6 +28,36 @@ static inline void sa_prepare_prim(pn_sa_light *L, const pn_prim *p, pn_vec3 x) 
     case PN_PRIM_SPHERE: pn_sa_prepare_sphere(L, x, p->p, p->r); break;
     }
     if (PN_SA_SWITCH_RATIO > 1.0) pn_sa_switch_to_area(L, PN_SA_SWITCH_RATIO);
+}
+
+/* The Jacobian spread bound of one primitive from x without preparing it (solid_angle.h), or
+ * infinity where the area kernel is not the cheaper one: spheres (the cone sampler is cheap) and
+ * a lone triangle (the block sampler serves it in ~20 ns a sample, the area kernel's general
+ * path takes ~40: triangle_square, docs/sampling.md s.3). A mesh's triangles are eligible: the
+ * solid-angle path prepares them per sample. */
+static inline double prim_jacobian_ratio(const pn_prim *p, bool mesh, pn_vec3 x) {
+    switch (p->type) {
+    case PN_PRIM_PARALLELOGRAM: return pn_sa_parallelogram_jacobian_ratio(x, p->p, p->a, p->b);
+    case PN_PRIM_TRIANGLE:
+        return mesh ? pn_sa_triangle_jacobian_ratio(x, p->p, pn_add(p->p, p->a), pn_add(p->p, p->b)) : INFINITY;
+    case PN_PRIM_DISK: return pn_sa_disk_jacobian_ratio(x, p->p, p->n, p->r);
+    default: return INFINITY;
+    }
+}
+
+bool pn_sa_point_to_area(const pn_integrator *it, pn_vec3 x) {
+    double R = it->sa_switch_ratio;
+    /* Only the solid-angle estimator; not with the planted "drop-light-cos" bias, which is a bug
+     * of area sampling that a solid-angle render must not inherit. */
+    if (!(R > 1.0) || it->s.light_sampling != PN_LS_SOLID_ANGLE || it->bias.drop_light_cos || it->lights.n == 0)
+        return false;
+    const pn_prim *prims = pn_world_prims(it->world);
+    for (int l = 0; l < it->lights.n; ++l) {
+        const pn_light_info *li = &it->lights.info[l];
+        for (int32_t k = 0; k < li->nprims; ++k)
+            if (!(prim_jacobian_ratio(&prims[li->first_prim + k], li->nprims > 1, x) <= R)) return false;
+    }
+    return true;
 }
 
 /* Prepared samplers of the single-primitive lights at one shading point, made on first use;
@@ -167,11 +199,30 @@ static void sample_lanes_block(const pn_integrator *it, sa_cache *cache, int l, 
 
 _Static_assert(PN_BLOCK % PN_ACCUM_LANES == 0, "a block must hold whole accumulator lanes");
 
+/* Plane coordinates (s, t) of the block's end points y = o + s e1 + t e2 on parallelogram p
+ * (through the inverse Gram matrix, any parallelogram), clamped to the fan's box [0, 1]^2
+ * against rounding. Lanes without a sample (g == 0) get whatever: the fan leaves them 0. */
+static inline __attribute__((always_inline)) void fan_coords(const pn_prim *p, const pn_segment_block *blk,
+                                                             double *restrict s, double *restrict t) {
+    double g11 = pn_dot(p->a, p->a), g12 = pn_dot(p->a, p->b), g22 = pn_dot(p->b, p->b);
+    double inv = 1.0 / (g11 * g22 - g12 * g12);
+    pn_vec3 a = pn_scale(pn_sub(pn_scale(p->a, g22), pn_scale(p->b, g12)), inv); /* dual basis */
+    pn_vec3 b = pn_scale(pn_sub(pn_scale(p->b, g11), pn_scale(p->a, g12)), inv);
+    double a0 = pn_dot(a, p->p), b0 = pn_dot(b, p->p);
+    for (int j = 0; j < blk->n; ++j) {
+        double sj = a.x * blk->yx[j] + a.y * blk->yy[j] + a.z * blk->yz[j] - a0;
+        double tj = b.x * blk->yx[j] + b.y * blk->yy[j] + b.z * blk->yz[j] - b0;
+        s[j] = sj < 0.0 ? 0.0 : sj > 1.0 ? 1.0 : sj;
+        t[j] = tj < 0.0 ? 0.0 : tj > 1.0 ? 1.0 : tj;
+    }
+}
+
 /* Solid-angle sampling (alone) or MIS of solid-angle light sampling with cosine sampling: each
  * sample is one light sample per light choice (all lights with selection "all"), plus for MIS one
  * cosine-distributed direction, each weighted by the heuristic against the other's density. */
-PN_VECTOR_CLONES void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self, const pn_pattern_gen *pattern,
-                          uint64_t select_key, const double scale[3], pn_accum3 *acc, pn_sample_counts *cnt) {
+PN_VECTOR_CLONES static void sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
+                                          const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
+                                          pn_accum3 *acc, pn_sample_counts *cnt) {
     const pn_lights *ls = &it->lights;
     const pn_prim *prims = pn_world_prims(it->world);
     bool mis = it->s.light_sampling == PN_LS_MIS;
@@ -227,6 +278,20 @@ PN_VECTOR_CLONES void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_ve
                 blk.target[j] = ss.prim;
             }
             cnt->rays += (uint64_t)blk.n;
+            const pn_prim *fp = blk.common_target >= 0 ? &prims[blk.common_target] : NULL;
+            if (per_light && fp && fp->type == PN_PRIM_PARALLELOGRAM) {
+                /* Every sample ends on one parallelogram: its points are a fan (shadow_block.h),
+                 * the area kernel's cheap visibility test instead of general segments (in
+                 * cornell_box 8x fewer instructions). Up to rounding the same decisions. */
+                double fs[PN_BLOCK], ft[PN_BLOCK];
+                fan_coords(fp, &blk, fs, ft);
+                pn_fan fan = {fp->p, fp->a, fp->b, blk.common_target, 0.0, 1.0, 0.0, 1.0};
+                pn_occlude_fan(it->world, x, self, &fan, blk.n, fs, ft, blk.g);
+                const double *L = ls->info[ps].light->radiance;
+                for (int c = 0; c < 3; ++c)
+                    for (int j = 0; j < blk.n; ++j) f[c][j] += L[c] * blk.g[j];
+                continue;
+            }
             pn_occluded_block(it->world, x, self, &blk, blocked);
             if (per_light) {
                 const double *L = ls->info[ps].light->radiance;
@@ -271,3 +336,16 @@ PN_VECTOR_CLONES void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_ve
     pn_lanes3_merge_into(&lanes, acc);
 }
 
+void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self, const pn_pattern_gen *pattern,
+                                 uint64_t select_key, const double scale[3], pn_accum3 *acc, pn_sample_counts *cnt) {
+    /* Cost-aware choice of the kernel: where every light's area and solid-angle densities agree
+     * to the factor R, the whole point goes to the (vectorised, several times cheaper) area
+     * kernel; one exact density per point, so the estimate stays unbiased. Decided here, before
+     * the solid-angle loop's large frame is set up. */
+    if (pn_sa_point_to_area(it, x)) {
+        cnt->switched_points += 1;
+        cnt->rays += pn_integrator_sample_area(it, x, n, self, pattern, select_key, scale, acc);
+        return;
+    }
+    sample_sa_mis(it, x, n, self, pattern, select_key, scale, acc, cnt);
+}

@@ -28,6 +28,8 @@ typedef struct pn_render_stats {
     double wall_s, cpu_s;
     uint64_t eye_rays, shadow_rays;
     uint64_t fallbacks; /* solid-angle samples drawn by the area fallback */
+    uint64_t switched_points; /* solid-angle shading points sent to the area kernel, or
+                                 PN_RENDER_NOT_COUNTED */
     const char *variance_estimator; /* "pooled", "between-eye-rays" or "shadow-only" */
     /* Non-finite values (a valid scene must have none; assert()ed in builds without NDEBUG,
      * counted and reported in every build). A sample here is one eye ray's estimate, the mean
@@ -45,6 +47,7 @@ typedef struct pn_render_stats {
     bool stop_requested;                /* pn_render_request_stop() was called during the run */
 } pn_render_stats;
 
+#define PN_RENDER_NOT_COUNTED UINT64_MAX
 #define PN_RENDER_TILE 16
 #define PN_RENDER_PROBE_BLOCK 64
 

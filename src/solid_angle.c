@@ -374,32 +374,13 @@ bool pn_sa_light_invert(const pn_sa_light *L, pn_vec3 w, pn_vec2 *u) {
 /* ---- The switch to area sampling (solid_angle.h) ---- */
 
 double pn_sa_jacobian_ratio(const pn_sa_light *L) {
-    if (L->branch != PN_SA_SOLID || L->kind == PN_SA_SPHERE) return INFINITY;
-    pn_vec3 x = L->x;
-    double rmax2 = 0.0, rmin2;
-    if (L->kind == PN_SA_DISK) {
-        pn_vec3 d = pn_sub(x, L->v[0]);
-        double h = pn_dot(d, L->n), rho = pn_length(pn_madd(d, L->n, -h)); /* foot's offset */
-        double far = rho + L->r, near = fmax(0.0, rho - L->r);
-        rmax2 = h * h + far * far, rmin2 = h * h + near * near;
-    } else if (L->kind == PN_SA_PARALLELOGRAM && L->u.para.rect) {
-        const pn_sph_rect *r = &L->u.para.sr; /* x at the frame's origin */
-        double cx = fmin(fmax(0.0, r->x0), r->x1), cy = fmin(fmax(0.0, r->y0), r->y1);
-        double ax = fmax(fabs(r->x0), fabs(r->x1)), ay = fmax(fabs(r->y0), fabs(r->y1));
-        rmin2 = cx * cx + cy * cy + r->z0 * r->z0;
-        rmax2 = ax * ax + ay * ay + r->z0 * r->z0;
-    } else {
-        pn_vec3 v[4];
-        int nv = 3;
-        if (L->kind == PN_SA_TRIANGLE) v[0] = L->v[0], v[1] = L->v[1], v[2] = L->v[2];
-        else v[0] = L->v[0], v[1] = pn_add(L->v[0], L->v[1]), v[2] = pn_add(v[1], L->v[2]), v[3] = pn_add(L->v[0], L->v[2]), nv = 4;
-        for (int i = 0; i < nv; ++i) rmax2 = fmax(rmax2, pn_length2(pn_sub(v[i], x)));
-        double h = plane_height(x, L->v[0], L->n);
-        rmin2 = h * h;
+    if (L->branch != PN_SA_SOLID) return INFINITY;
+    switch (L->kind) {
+    case PN_SA_DISK: return pn_sa_disk_jacobian_ratio(L->x, L->v[0], L->n, L->r);
+    case PN_SA_PARALLELOGRAM: return pn_sa_parallelogram_jacobian_ratio(L->x, L->v[0], L->v[1], L->v[2]);
+    case PN_SA_TRIANGLE: return pn_sa_triangle_jacobian_ratio(L->x, L->v[0], L->v[1], L->v[2]);
+    default: return INFINITY; /* spheres never switch */
     }
-    if (!(rmin2 > 0.0)) return INFINITY;
-    double q = sqrt(rmax2 / rmin2);
-    return q * q * q;
 }
 
 bool pn_sa_switch_to_area(pn_sa_light *L, double max_ratio) {

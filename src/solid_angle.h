@@ -53,6 +53,7 @@
 #ifndef PN_SOLID_ANGLE_H
 #define PN_SOLID_ANGLE_H
 
+#include <math.h>
 #include <stdbool.h>
 
 #include "disk_solid_angle.h"
@@ -141,6 +142,50 @@ static inline bool pn_sa_uses_fallback(const pn_sa_light *L) { return L->branch 
 bool pn_sa_switch_to_area(pn_sa_light *L, double max_ratio);
 /* J_max / J_min over the light as bounded above (infinity for a sphere or no solid-angle branch). */
 double pn_sa_jacobian_ratio(const pn_sa_light *L);
+/* The same bound straight from the light's geometry, without preparing it (infinity when x is in
+ * the light's plane): the per-shading-point dispatch of integrator_sa.c reads it for every light
+ * before it prepares any, so it is inline and has one square root (r^2 ratios throughout);
+ * pn_sa_jacobian_ratio of a prepared solid-angle branch is this value. */
+/* Inline min / max of finite values (libm's fmin / fmax are out-of-line calls). */
+static inline double pn_sa_max(double a, double b) { return a > b ? a : b; }
+static inline double pn_sa_min(double a, double b) { return a < b ? a : b; }
+static inline double pn_sa_cube_ratio(double rmax2, double rmin2) { /* (r_max / r_min)^3 */
+    if (!(rmin2 > 0.0)) return INFINITY;
+    double q2 = rmax2 / rmin2;
+    return q2 * sqrt(q2);
+}
+
+static inline double pn_sa_disk_jacobian_ratio(pn_vec3 x, pn_vec3 c, pn_vec3 n, double r) {
+    pn_vec3 d = pn_sub(x, c);
+    double dn = pn_dot(d, n), h2 = dn * dn / pn_length2(n);
+    double rho = pn_length(pn_madd(d, n, -dn / pn_length2(n))); /* the foot's offset from the centre */
+    double far = rho + r, near = pn_sa_max(0.0, rho - r);
+    return pn_sa_cube_ratio(h2 + far * far, h2 + near * near);
+}
+
+static inline double pn_sa_parallelogram_jacobian_ratio(pn_vec3 x, pn_vec3 o, pn_vec3 e1, pn_vec3 e2) {
+    pn_vec3 nl = pn_cross(e1, e2), d = pn_sub(x, o);
+    double dn = pn_dot(d, nl), h2 = dn * dn / pn_length2(nl);
+    double q1 = pn_length2(e1), q2 = pn_length2(e2), c12 = pn_dot(e1, e2);
+    if (c12 * c12 <= PN_SA_RECT_COS_TOL * PN_SA_RECT_COS_TOL * q1 * q2) {
+        /* A rectangle: x's coordinates along the edges (times |e|) give the nearest point (the
+         * clamped foot) and the farthest corner exactly. */
+        double s = pn_dot(d, e1), t = pn_dot(d, e2);
+        double ds = s - pn_sa_min(pn_sa_max(s, 0.0), q1), dt = t - pn_sa_min(pn_sa_max(t, 0.0), q2);
+        double as = pn_sa_max(fabs(s), fabs(s - q1)), at = pn_sa_max(fabs(t), fabs(t - q2));
+        return pn_sa_cube_ratio((as * as / q1 + at * at / q2) + h2, (ds * ds / q1 + dt * dt / q2) + h2);
+    }
+    pn_vec3 D = pn_sub(o, x), E = pn_add(D, e1);
+    double rmax2 = pn_sa_max(pn_sa_max(pn_length2(D), pn_length2(E)), pn_sa_max(pn_length2(pn_add(E, e2)), pn_length2(pn_add(D, e2))));
+    return pn_sa_cube_ratio(rmax2, h2); /* r_min >= h: an upper bound of the ratio */
+}
+
+static inline double pn_sa_triangle_jacobian_ratio(pn_vec3 x, pn_vec3 v0, pn_vec3 v1, pn_vec3 v2) {
+    double rmax2 = pn_sa_max(pn_sa_max(pn_length2(pn_sub(v0, x)), pn_length2(pn_sub(v1, x))), pn_length2(pn_sub(v2, x)));
+    pn_vec3 nl = pn_cross(pn_sub(v1, v0), pn_sub(v2, v0));
+    double dn = pn_dot(pn_sub(x, v0), nl);
+    return pn_sa_cube_ratio(rmax2, dn * dn / pn_length2(nl)); /* r_min >= h: an upper bound */
+}
 
 /* ---- One-call helpers (prepare + sample / pdf), for callers with one query per point ---- */
 

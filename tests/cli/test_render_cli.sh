@@ -74,6 +74,22 @@ expect 2 "--resolution: .*exceeds" -- "$BIN" render "$S" -o "$T/x.exr" --resolut
 expect 2 "--resolution width: must be in" -- "$BIN" render "$S" -o "$T/x.exr" --resolution 0x5
 expect 2 "--threads: must be in" -- "$BIN" render "$S" -o "$T/x.exr" --threads 0
 expect 2 "--exposure: expected a finite number" -- "$BIN" render "$S" -o "$T/x.exr" --exposure nan
+expect 2 "--solid-angle-switch: must be in \[1, 1e\+12\], got 0.5" -- "$BIN" render "$S" -o "$T/x.exr" --solid-angle-switch 0.5
+expect 2 "--solid-angle-switch: expected a finite number, got 'nan'" -- "$BIN" render "$S" -o "$T/x.exr" --solid-angle-switch nan
+expect 2 "--solid-angle-switch: expected a finite number, got 'x'" -- "$BIN" render "$S" -o "$T/x.exr" --solid-angle-switch x
+# --solid-angle-switch recorded (options.solid_angle_switch; default when not given) with the
+# count of switched shading points (an integer, or null when the render loop does not count).
+expect 0 "" -- "$BIN" render "$S" -o "$T/sw.exr" --quiet --resolution 8x8 --light-sampling solid-angle --solid-angle-switch 2.5
+expect 0 "" -- "$BIN" render "$S" -o "$T/sd.exr" --quiet --resolution 8x8 --light-sampling solid-angle
+/usr/bin/python3 - "$T/sw.json" "$T/sd.json" <<'PY' && ok || bad "solid_angle_switch metadata"
+import json, sys
+a, d = (json.load(open(p)) for p in sys.argv[1:3])
+assert a["options"]["solid_angle_switch"] == 2.5, a["options"]
+assert d["options"]["solid_angle_switch"] >= 1.0, d["options"]
+for m in (a, d):
+    v = m["solid_angle_switched_points"]
+    assert v is None or (isinstance(v, int) and 0 <= v <= m["eye_rays"]), v
+PY
 expect 2 "missing -o" -- "$BIN" render "$S"
 expect 2 "unknown command 'rendr'" -- "$BIN" rendr "$S"
 # Bad files: the scene path in the message.

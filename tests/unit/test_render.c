@@ -264,6 +264,7 @@ static void test_solid_angle_fallback(void **st) {
     assert_int_equal(pn_world_build(&s, &w, &err), 0);
     pn_integrator it;
     assert_int_equal(pn_integrator_init(&it, &s, w, &s.render, PN_DISK_POLAR, PN_TRI_CONDITIONAL, &err), 0);
+    it.sa_switch_ratio = 1.0; /* pure solid-angle sampling: the point would go to the area kernel */
     pn_probe p = {pn_v3(0, 0, 0), pn_v3(0, 0, 1)};
     double E[1][3], se[1][3];
     pn_render_stats rs;

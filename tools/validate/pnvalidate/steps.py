@@ -22,6 +22,10 @@ def render(runner, scene, out, spp, shadow_rays, estimator, pattern, fixed=False
             "--pattern", pattern, "--fixed-pattern" if fixed else "--random-pattern",
             "--pixel-sampling", "center", "--seed", str(seed),
             "--threads", str(threads or runner.threads)]
+    if estimator == "solid-angle":
+        # Validation tests PURE solid-angle sampling against the reference: no shading point
+        # handed to the area kernel by the cost-aware switch (area sampling is tested on its own).
+        args += ["--solid-angle-switch", "1"]
     if res:
         args += ["--resolution", res_arg(res)]
     if png:
