@@ -51,9 +51,14 @@ bool pn_sa_point_to_area(const pn_integrator *it, pn_vec3 x) {
      * of area sampling that a solid-angle render must not inherit. */
     if (!(R > 1.0) || it->s.light_sampling != PN_LS_SOLID_ANGLE || it->bias.drop_light_cos || it->lights.n == 0)
         return false;
-    const pn_prim *prims = pn_world_prims(it->world);
+    const pn_prim *prims = NULL;
     for (int l = 0; l < it->lights.n; ++l) {
         const pn_light_info *li = &it->lights.info[l];
+        if (li->sa_rect) { /* the common case, from the precomputed frame */
+            if (!(pn_sa_rect_frame_ratio(&li->sa_frame, x) <= R)) return false;
+            continue;
+        }
+        if (!prims) prims = pn_world_prims(it->world);
         for (int32_t k = 0; k < li->nprims; ++k)
             if (!(prim_jacobian_ratio(&prims[li->first_prim + k], li->nprims > 1, x) <= R)) return false;
     }

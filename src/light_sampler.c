@@ -59,6 +59,8 @@ int pn_lights_init(pn_lights *ls, const pn_scene *scene, const pn_world *world, 
         pn_light_info *li = &ls->info[l];
         li->light = &scene->lights[l];
         li->is_sphere = li->light->geom.type == PN_SHAPE_SPHERE;
+        const pn_prim *p0 = li->nprims == 1 ? &prims[li->first_prim] : NULL;
+        li->sa_rect = p0 && p0->type == PN_PRIM_PARALLELOGRAM && pn_sa_rect_frame_make(&li->sa_frame, p0->p, p0->a, p0->b);
         const double *L = li->light->radiance;
         li->power = flux_per_radiance(li->light, li->area) * (L[0] + L[1] + L[2]) / 3.0;
         weights[l] = sel == PN_SELECT_UNIFORM ? 1.0 : li->power;

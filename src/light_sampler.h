@@ -23,6 +23,7 @@
 
 #include "sampling.h"
 #include "scene.h"
+#include "solid_angle.h"
 #include "world.h"
 
 typedef enum pn_disk_warp { PN_DISK_POLAR, PN_DISK_CONCENTRIC, PN_DISK_REJECTION, PN_DISK_NAIVE, PN_DISK_WARP_COUNT } pn_disk_warp;
@@ -41,6 +42,10 @@ typedef struct pn_light_info {
     double power;         /* mean over RGB of the radiant flux */
     bool is_sphere;
     pn_distrib1d triangles; /* mesh lights: triangle by area (n = 0 otherwise) */
+    /* A lone rectangle's frame, for the solid-angle estimator's per-shading-point switch
+     * (integrator_sa.c): sa_rect says it is set. */
+    bool sa_rect;
+    pn_sa_rect_frame sa_frame;
 } pn_light_info;
 
 typedef struct pn_lights {

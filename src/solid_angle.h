@@ -163,28 +163,47 @@ static inline double pn_sa_disk_jacobian_ratio(pn_vec3 x, pn_vec3 c, pn_vec3 n, 
     return pn_sa_cube_ratio(h2 + far * far, h2 + near * near);
 }
 
+/* A rectangle light's frame (corner, unit edges, unit normal, edge lengths): the bound from it
+ * is a few multiplications, so the integrator keeps one per rectangle light (light_sampler.h). */
+typedef struct pn_sa_rect_frame {
+    pn_vec3 o, ex, ey, m;
+    double lx, ly;
+} pn_sa_rect_frame;
+
+/* False when e1, e2 are not orthogonal (within PN_SA_RECT_COS_TOL) or degenerate. */
+static inline bool pn_sa_rect_frame_make(pn_sa_rect_frame *f, pn_vec3 o, pn_vec3 e1, pn_vec3 e2) {
+    double l1 = pn_length(e1), l2 = pn_length(e2);
+    if (!(l1 > 0.0 && l2 > 0.0) || !(fabs(pn_dot(e1, e2)) <= PN_SA_RECT_COS_TOL * l1 * l2)) return false;
+    f->o = o, f->lx = l1, f->ly = l2;
+    f->ex = pn_scale(e1, 1.0 / l1), f->ey = pn_scale(e2, 1.0 / l2);
+    f->m = pn_normalize(pn_cross(e1, e2));
+    return true;
+}
+
+/* x's coordinates in the frame give the nearest point (the clamped foot) and the farthest
+ * corner exactly. */
+static inline double pn_sa_rect_frame_ratio(const pn_sa_rect_frame *f, pn_vec3 x) {
+    pn_vec3 d = pn_sub(x, f->o);
+    double s = pn_dot(d, f->ex), t = pn_dot(d, f->ey), h = pn_dot(d, f->m);
+    double ds = s - pn_sa_min(pn_sa_max(s, 0.0), f->lx), dt = t - pn_sa_min(pn_sa_max(t, 0.0), f->ly);
+    double as = pn_sa_max(fabs(s), fabs(s - f->lx)), at = pn_sa_max(fabs(t), fabs(t - f->ly));
+    return pn_sa_cube_ratio(as * as + at * at + h * h, ds * ds + dt * dt + h * h);
+}
+
 static inline double pn_sa_parallelogram_jacobian_ratio(pn_vec3 x, pn_vec3 o, pn_vec3 e1, pn_vec3 e2) {
-    pn_vec3 nl = pn_cross(e1, e2), d = pn_sub(x, o);
-    double dn = pn_dot(d, nl), h2 = dn * dn / pn_length2(nl);
-    double q1 = pn_length2(e1), q2 = pn_length2(e2), c12 = pn_dot(e1, e2);
-    if (c12 * c12 <= PN_SA_RECT_COS_TOL * PN_SA_RECT_COS_TOL * q1 * q2) {
-        /* A rectangle: x's coordinates along the edges (times |e|) give the nearest point (the
-         * clamped foot) and the farthest corner exactly. */
-        double s = pn_dot(d, e1), t = pn_dot(d, e2);
-        double ds = s - pn_sa_min(pn_sa_max(s, 0.0), q1), dt = t - pn_sa_min(pn_sa_max(t, 0.0), q2);
-        double as = pn_sa_max(fabs(s), fabs(s - q1)), at = pn_sa_max(fabs(t), fabs(t - q2));
-        return pn_sa_cube_ratio((as * as / q1 + at * at / q2) + h2, (ds * ds / q1 + dt * dt / q2) + h2);
-    }
-    pn_vec3 D = pn_sub(o, x), E = pn_add(D, e1);
+    pn_sa_rect_frame f;
+    if (pn_sa_rect_frame_make(&f, o, e1, e2)) return pn_sa_rect_frame_ratio(&f, x);
+    pn_vec3 nl = pn_cross(e1, e2), D = pn_sub(o, x), E = pn_add(D, e1);
+    double dn = pn_dot(D, nl);
     double rmax2 = pn_sa_max(pn_sa_max(pn_length2(D), pn_length2(E)), pn_sa_max(pn_length2(pn_add(E, e2)), pn_length2(pn_add(D, e2))));
-    return pn_sa_cube_ratio(rmax2, h2); /* r_min >= h: an upper bound of the ratio */
+    return pn_sa_cube_ratio(rmax2 * pn_length2(nl), dn * dn); /* r_min >= h = |dn| / |n|: an upper bound */
 }
 
 static inline double pn_sa_triangle_jacobian_ratio(pn_vec3 x, pn_vec3 v0, pn_vec3 v1, pn_vec3 v2) {
     double rmax2 = pn_sa_max(pn_sa_max(pn_length2(pn_sub(v0, x)), pn_length2(pn_sub(v1, x))), pn_length2(pn_sub(v2, x)));
     pn_vec3 nl = pn_cross(pn_sub(v1, v0), pn_sub(v2, v0));
     double dn = pn_dot(pn_sub(x, v0), nl);
-    return pn_sa_cube_ratio(rmax2, dn * dn / pn_length2(nl)); /* r_min >= h: an upper bound */
+    return pn_sa_cube_ratio(rmax2 * pn_length2(nl), dn * dn); /* r_min >= h = |dn| / |n|: an upper bound */
 }
 
 /* ---- One-call helpers (prepare + sample / pdf), for callers with one query per point ---- */
