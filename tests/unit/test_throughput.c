@@ -279,6 +279,44 @@ static void test_lanes(void **st) {
     assert_true(pn_accum3_variance(&a, 1) == 0.0);
 }
 
+/* The accumulator shortcuts of the pixel path (accum.h): pn_lanes3_merge_into writes into an
+ * empty accumulator directly instead of merging a copy, and the render's spp-1 pixels take
+ * pn_accum3_moments_inv with reciprocals computed once. Both must give exactly what the general
+ * path gives: the merge of the call's totals (into an empty and into a non-empty accumulator),
+ * and the mean and variance of the mean from pn_accum3_mean / pn_accum3_variance / n (a few
+ * ulps: reciprocals instead of divisions). */
+static void test_accum_shortcuts(void **st) {
+    (void)st;
+    enum { N = 88 };
+    double y[3][N];
+    pn_rng r = pn_rng_make(pn_rng_key(3, 1, 4));
+    for (int k = 0; k < N; ++k)
+        for (int c = 0; c < 3; ++c) y[c][k] = (c + 1.0) * pn_rng_next(&r);
+    pn_lanes3 l;
+    pn_lanes3_reset(&l);
+    const double scale[3] = {0.5, 1.0, 2.0};
+    for (int k0 = 0; k0 < N; k0 += 40)
+        pn_lanes3_add(&l, (double *const[3]){y[0] + k0, y[1] + k0, y[2] + k0}, N - k0 < 40 ? N - k0 : 40, scale);
+    pn_accum3 totals = {.n = l.n}; /* the general path: the call's totals, then a merge */
+    for (int c = 0; c < 3; ++c) totals.k[c] = l.k[c], pn_lanes_total(&l.lanes[c], &totals.s1[c], &totals.s2[c]);
+    pn_accum3 empty, direct, base, merged, shortcut;
+    pn_accum3_reset(&empty), pn_accum3_reset(&direct), pn_accum3_reset(&base);
+    pn_accum3_merge(&empty, &totals);
+    pn_lanes3_merge_into(&l, &direct);
+    assert_memory_equal(&empty, &direct, sizeof empty);
+    for (int k = 0; k < 5; ++k) pn_accum3_add(&base, (const double[3]){1.0 + k, 2.0, 3.0 - k});
+    merged = shortcut = base;
+    pn_accum3_merge(&merged, &totals);
+    pn_lanes3_merge_into(&l, &shortcut);
+    assert_memory_equal(&merged, &shortcut, sizeof merged);
+    double n = (double)direct.n, mean[3], var[3];
+    pn_accum3_moments_inv(&direct, 1.0 / n, 1.0 / (n - 1.0), mean, var);
+    for (int c = 0; c < 3; ++c) {
+        double m = pn_accum3_mean(&direct, c), v = pn_accum3_variance(&direct, c) / n;
+        assert_true(fabs(mean[c] - m) <= 4e-16 * fabs(m) && fabs(var[c] - v) <= 1e-14 * v && v > 0.0);
+    }
+}
+
 /* The 2D pattern points from one mixer output per point (rng.h pn_rng_hi32/lo32, pattern.c):
  * the halves map to (h + 1/2) 2^-32 exactly (checked against that formula at the end points and
  * on random words), pn_pattern_fill equals pn_pattern_point for every block cut, and the two
@@ -332,6 +370,7 @@ static void test_pattern_halves(void **st) {
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lanes),
+        cmocka_unit_test(test_accum_shortcuts),
         cmocka_unit_test(test_pattern_halves),
         cmocka_unit_test(test_fan_matches_exact),
         cmocka_unit_test(test_block_size_independent),
