@@ -74,6 +74,7 @@ fi
 /usr/bin/python3 "$ROOT/tests/fuzz/make_corpus.py" "$BUILD/seeds" >/dev/null || exit 2
 
 # Leaks are bugs too (LSan); UBSan reports abort (the build uses -fno-sanitize-recover).
+PN_USER_ASAN_OPTIONS=${ASAN_OPTIONS:-}
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 crashes_total=0
@@ -90,9 +91,15 @@ for t in $TARGETS; do
         -print_final_stats=1 -artifact_prefix="$art/" -dict="$dict" -max_len=65536)
   [ "$RUNS" -gt 0 ] && args+=(-runs="$RUNS")
   [ "$SEED" -gt 0 ] && args+=(-seed="$SEED")
+  # fuzz_scene makes tens of thousands of small allocations per input (jansson's JSON tree)
+  # and ASan's default 256 MB quarantine cycles them through fresh, page-faulting memory: a
+  # 16 MB quarantine, still far more than one input allocates, costs 34 % less CPU per input
+  # (docs/hardening.md). Only when the caller set no ASAN_OPTIONS of its own.
+  target_asan=$ASAN_OPTIONS
+  [ "$t" = scene ] && [ -z "${PN_USER_ASAN_OPTIONS}" ] && target_asan=$ASAN_OPTIONS:quarantine_size_mb=16
   before=$(find "$art" -type f | wc -l)
   start=$(date +%s.%N)
-  "$exe" "${args[@]}" "$corpus" "$BUILD/seeds/$t" >"$log" 2>&1
+  ASAN_OPTIONS=$target_asan "$exe" "${args[@]}" "$corpus" "$BUILD/seeds/$t" >"$log" 2>&1
   rc=$?
   end=$(date +%s.%N)
   after=$(find "$art" -type f | wc -l)

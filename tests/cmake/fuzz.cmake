@@ -50,6 +50,21 @@ foreach(t ${PN_FUZZ_TARGETS})
   set_tests_properties(fuzz_regressions_${t} PROPERTIES LABELS "unit;fuzz-replay" TIMEOUT 120)
 endforeach()
 
+# The comparison tool reads pixels band by band in the file's own formats (memory grows with
+# the data, not the declared size: fuzz_oiio); this test holds its values to OpenImageIO's own
+# whole-image read, bit for bit, on every layout that path treats differently.
+if(oiio IN_LIST PN_FUZZ_TARGETS)
+  add_executable(read_agreement ${PN_FUZZ_DIR}/read_agreement.cpp ${PROJECT_SOURCE_DIR}/tools/compare/image_io.cpp)
+  set_target_properties(read_agreement PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  target_include_directories(read_agreement PRIVATE ${PROJECT_SOURCE_DIR}/tools/compare)
+  target_link_libraries(read_agreement PRIVATE PkgConfig::PN_FUZZ_OIIO penumbra_core)
+  add_test(NAME compare_read_agreement
+           COMMAND bash ${PN_FUZZ_DIR}/read_agreement.sh $<TARGET_FILE:read_agreement>
+                   ${PROJECT_BINARY_DIR}/read-agreement)
+  set_tests_properties(compare_read_agreement PROPERTIES LABELS "unit;compare" TIMEOUT 120
+                       SKIP_RETURN_CODE 77)
+endif()
+
 if(PENUMBRA_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "PENUMBRA_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")

@@ -6,6 +6,7 @@
 #include <OpenImageIO/imageio.h>
 #include <openexr.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -108,6 +109,54 @@ struct Raw {
     std::string format;
 };
 
+// Reads all channels of subimage s as float: band by band (whole scanlines; whole tile rows
+// for a tiled file), in the file's own channel formats, converted here. The values are those
+// read_image gives (the same conversions), but without its scratch buffer: asked for floats,
+// OpenImageIO reads ~64 MB of native scanlines at a time into a buffer of that size, even for a
+// 3x2 image; and read_image sizes the output for the declared image before reading a byte, so
+// a few hundred bytes declaring 8000 x 8000 cost hundreds of MB before failing. Here memory
+// grows with the data actually read: a file with a missing band fails at that band.
+bool read_pixels(ImageInput &in, int s, const ImageSpec &spec, std::vector<float> &px)
+{
+    const int nch = spec.nchannels;
+    const size_t row = (size_t)spec.width * (size_t)nch;      // floats per scanline
+    const size_t native_row = spec.scanline_bytes(true);      // bytes per scanline, as stored
+    const int unit = spec.tile_width > 0 && spec.tile_height > 0 ? spec.tile_height : 1;
+    // About 256 KiB of native data per band (at least one unit), so the band buffer is reused.
+    const size_t kBandBytes = (size_t)1 << 18;
+    const long long band = (long long)unit * (long long)std::max<size_t>(1, kBandBytes / (native_row * (size_t)unit + 1));
+    std::vector<unsigned char> raw;
+    std::vector<size_t> offset(nch + 1, 0); // byte offset of each channel in a native pixel
+    for (int c = 0; c < nch; c++) offset[c + 1] = offset[c] + spec.channel_bytes(c, true);
+    for (long long y = 0; y < spec.height; y += band) {
+        const int y0 = (int)y, y1 = (int)std::min<long long>(spec.height, y + band);
+        raw.resize((size_t)(y1 - y0) * native_row);
+        bool ok = spec.tile_width > 0
+                      ? in.read_tiles(s, 0, spec.x, spec.x + spec.width, spec.y + y0, spec.y + y1, spec.z,
+                                      spec.z + 1, 0, nch, TypeDesc::UNKNOWN, raw.data())
+                      : in.read_scanlines(s, 0, spec.y + y0, spec.y + y1, spec.z, 0, nch, TypeDesc::UNKNOWN,
+                                          raw.data());
+        if (!ok) return false;
+        px.resize((size_t)y1 * row);
+        float *dst = px.data() + (size_t)y0 * row;
+        const size_t nval = (size_t)(y1 - y0) * row;
+        if (spec.channelformats.empty()) {
+            const size_t kStep = (size_t)1 << 24, esize = spec.format.size(); // n is an int
+            for (size_t k = 0; ok && k < nval; k += kStep)
+                ok = convert_pixel_values(spec.format, &raw[k * esize], TypeDesc::FLOAT, dst + k,
+                                          (int)std::min(kStep, nval - k));
+        } else { // per-channel formats (EXR with half and float channels): channel by channel
+            const size_t npix = nval / (size_t)nch, pixel = offset[nch];
+            for (int c = 0; ok && c < nch; c++)
+                for (size_t i = 0; ok && i < npix; i++)
+                    ok = convert_pixel_values(spec.channelformat(c), &raw[i * pixel + offset[c]],
+                                              TypeDesc::FLOAT, &dst[i * nch + c], 1);
+        }
+        if (!ok) return false;
+    }
+    return true;
+}
+
 Raw read_raw(const std::string &path)
 {
     std::error_code ec;
@@ -147,8 +196,8 @@ Raw read_raw(const std::string &path)
         } else if (spec.width != raw.width || spec.height != raw.height) {
             continue; // a part of another size is not a layer of this image
         }
-        std::vector<float> px((size_t)nval);
-        if (!in->read_image(s, 0, 0, spec.nchannels, TypeDesc::FLOAT, px.data()))
+        std::vector<float> px;
+        if (!read_pixels(*in, s, spec, px))
             fail(path + ": cannot read pixels: " + one_line(in->geterror()));
         long npix = (long)spec.width * spec.height;
         for (int c = 0; c < spec.nchannels; c++) {
