@@ -27,6 +27,7 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
 #include <xmmintrin.h>
 
 #include "intersect.h"
+#include "simd.h"
 
 #define MASKED_MAX 31         /* geometries with a mask bit of their own; bit 31 is everyone else's */
 #define SHARED_BIT (1u << 31)
@@ -63,6 +64,7 @@ struct pn_embree {
     const pn_prim *prims;
     double margin;
     double far;      /* largest |coordinate vector| of any primitive's box corner */
+    bool masks;      /* this Embree honours ray masks */
     unsigned *bit;   /* per primitive: its mask bit, or 0 when it shares a geometry */
     int32_t *ids;    /* primitive indices, grouped by geometry */
     tri_fast *fast;  /* parallel to ids (used for triangle geometries) */
@@ -76,6 +78,7 @@ typedef struct query_ctx {
     const pn_prim *prims;
     pn_vec3 org;
     int32_t self;
+    bool check_ends; /* some end of a segment is not excluded by its mask bit */
     const double *yx, *yy, *yz;
     const int32_t *target;
     double margin;
@@ -103,12 +106,12 @@ static inline float hit_f(struct RTCHitN *h, unsigned N, int k, unsigned i) { re
 /* True when Embree's float hit of lane i on triangle f is certain to pass the double test (not
  * near an edge of our triangle, nor near either end of the segment, nor grazing), so it needs
  * neither the double re-test nor our 192-byte primitive record. Float ray: O = org - delta d,
- * D = d (rounded), delta |d| = margin; hit at t (the filter's tfar) with barycentrics (w, u, v).
+ * D = d (rounded), delta |d| in [margin, sqrt(3) margin] (fill_packet); hit at t (the filter's tfar) with barycentrics (w, u, v).
  * With cos = |Ng.D| / |Ng||D| >= 1/8, e = err_unit (far + |org| + |D|) / cos bounds (ERR_K) the
  * float error of the hit's distances to the edges (times tri_fast's factors) and of t |D| (times
  * T_FACTOR), against the exact crossing of our segment with our triangle's plane; so:
  *   - l_j >= alpha + beta_j e: the crossing is inside our triangle by > 0 (tri_fast);
- *   - t |D| >= T e + 3 margin and (1 - t) |D| >= T e + margin: the crossing parameter s of the
+ *   - t |D| >= T e + 4 margin and (1 - t) |D| >= T e + margin: the crossing parameter s of the
  *     segment satisfies s |d| >= margin and (1 - s) |d| >= margin, so s is in (0, 1) and the
  *     segment ends are >= margin cos >> eps from the plane (intersect.h's end rule).
  * Conservative under FTZ/DAZ: a flushed value only fails a test. Inputs are floats, so the
@@ -127,11 +130,13 @@ static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r
     if (!(1.0 - u - v >= alpha + f->beta[0] * e && u >= alpha + f->beta[1] * e && v >= alpha + f->beta[2] * e))
         return false;
     double t = *ray_f(r, N, 8, i), et = T_FACTOR * e;
-    return t * len >= et + 3.0 * q->margin && (1.0 - t) * len >= et + q->margin;
+    return t * len >= et + 4.0 * q->margin && (1.0 - t) * len >= et + q->margin;
 }
 
 /* Occlusion filter of triangle and quad geometry: a float candidate counts only when it is a
- * certain hit or the double test agrees. The caller's MXCSR is restored only for double tests. */
+ * certain hit or the double test agrees. The caller's MXCSR is restored only for double tests.
+ * The segment's ends are excluded here unless the ray masks exclude them (check_ends false): then
+ * a certain hit needs no look-up of our primitive index either. */
 static void occlusion_filter(const struct RTCFilterFunctionNArguments *a) {
     const geom_desc *gd = a->geometryUserPtr;
     const query_ctx *q = (const query_ctx *)a->context;
@@ -139,12 +144,16 @@ static void occlusion_filter(const struct RTCFilterFunctionNArguments *a) {
     for (unsigned i = 0; i < a->N; ++i) {
         if (!a->valid[i]) continue;
         unsigned id = hit_prim(a->hit, a->N, i), j = ray_id(a->ray, a->N, i);
-        int32_t prim = gd->ids[id];
-        if (prim == q->self || prim == q->target[j]) {
-            a->valid[i] = 0;
-            continue;
+        int32_t prim = -1;
+        if (q->check_ends) {
+            prim = gd->ids[id];
+            if (prim == q->self || prim == q->target[j]) {
+                a->valid[i] = 0;
+                continue;
+            }
         }
         if (gd->fast && certain_hit(q, &gd->fast[id], a->ray, a->hit, a->N, i)) continue;
+        if (prim < 0) prim = gd->ids[id];
         if (!caller_csr) _mm_setcsr(q->caller_csr), caller_csr = true;
         if (!blocks(q, prim, j)) a->valid[i] = 0;
     }
@@ -314,6 +323,7 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
         pn_embree_free(e);
         return pn_error_set(err, PN_EXIT_RUNTIME, "Embree: cannot create a device (error %d)", (int)rtcGetDeviceError(NULL));
     }
+    e->masks = rtcGetDeviceProperty(e->dev, RTC_DEVICE_PROPERTY_RAY_MASK_SUPPORTED) != 0;
     e->scene = rtcNewScene(e->dev);
     /* Own geometries (with a mask bit) for the first non-mesh primitives, lights first: they are
      * the ends of most segments. */
@@ -356,6 +366,43 @@ void pn_embree_free(pn_embree *e) {
     free(e);
 }
 
+/* One packet of 16 float rays (segment ids s0 ..), branch-free so that the compiler vectorises it:
+ * each starts margin .. 1.8 margin before org and ends as much past its y (see the header: contact blockers
+ * stay candidates), tfar rounded up; untested lanes (g == 0 or y == org) get defined values and
+ * valid 0 (Embree loads whole packets). Self and target are excluded by the mask where they have
+ * a bit of their own. */
+PN_VECTOR_CLONES static void
+fill_packet(struct RTCRay16 *restrict r, int *restrict valid, pn_vec3 org, double margin, unsigned self_bit,
+            const unsigned *restrict bit, int s0, const double *restrict yx, const double *restrict yy,
+            const double *restrict yz, const int32_t *restrict target, const double *restrict g) {
+    const double ox = org.x, oy = org.y, oz = org.z;
+    for (int l = 0; l < PACKET; ++l) {
+        double dx = yx[l] - ox, dy = yy[l] - oy, dz = yz[l] - oz;
+        /* max |d_k| <= |d|: delta |d| is in [margin, sqrt(3) margin] (no sqrt: it would not vectorise) */
+        double ax = fabs(dx), ay = fabs(dy), az = fabs(dz), amax = ax > ay ? ax : ay;
+        amax = amax > az ? amax : az;
+        int on = (g[l] != 0.0) & (amax > 0.0);
+        double delta = margin / (on ? amax : 1.0);
+        int32_t t = target[l];
+        unsigned tbit = bit[t < 0 ? 0 : t] & (t < 0 ? 0u : ~0u);
+        float fo = on ? 1.0f : 0.0f;
+        r->org_x[l] = fo * (float)(ox - delta * dx);
+        r->org_y[l] = fo * (float)(oy - delta * dy);
+        r->org_z[l] = fo * (float)(oz - delta * dz);
+        r->dir_x[l] = fo * (float)dx;
+        r->dir_y[l] = fo * (float)dy;
+        r->dir_z[l] = on ? (float)dz : 1.0f;
+        r->tnear[l] = 0.0f;
+        /* (float)x >= x (1 - 2^-24): the product rounds to >= 1 + 2 delta */
+        r->tfar[l] = fo * (float)((1.0 + 2.0 * delta) * (1.0 + 0x1p-22));
+        r->time[l] = 0.0f;
+        r->mask[l] = ~(self_bit | tbit);
+        r->id[l] = (unsigned)(s0 + l);
+        r->flags[l] = 0;
+        valid[l] = -on;
+    }
+}
+
 void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, int n, const double *yx,
                                  const double *yy, const double *yz, const int32_t *target, const double *g,
                                  unsigned char *blocked) {
@@ -372,6 +419,7 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
     q.caller_csr = _mm_getcsr();
     q.embree_csr = q.caller_csr | FTZ_DAZ;
     unsigned self_bit = self >= 0 ? e->bit[self] : 0;
+    q.check_ends = !e->masks || (self >= 0 && !self_bit);
     enum { MAXP = CHUNK / PACKET };
     _Alignas(64) int valid[MAXP][PACKET];
     struct RTCRay16 r[MAXP];
@@ -379,33 +427,25 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
      * to FTZ/DAZ for the Embree calls: a MXCSR write costs a pipeline drain. */
     for (int base = 0; base < n; base += CHUNK) {
         int m = n - base < CHUNK ? n - base : CHUNK, np = (m + PACKET - 1) / PACKET;
-        for (int j = 0; j < np * PACKET; ++j) {
-            int k = j / PACKET, l = j % PACKET, s = base + j;
-            struct RTCRay16 *rk = &r[k];
-            /* Inactive lanes get defined values too: Embree loads whole packets. */
-            valid[k][l] = 0;
-            rk->org_x[l] = rk->org_y[l] = rk->org_z[l] = rk->dir_x[l] = rk->dir_y[l] = 0.0f;
-            rk->dir_z[l] = 1.0f;
-            rk->tnear[l] = rk->tfar[l] = rk->time[l] = 0.0f;
-            rk->mask[l] = rk->id[l] = rk->flags[l] = 0;
-            if (j >= m || g[s] == 0.0) continue;
-            pn_vec3 d = pn_sub(pn_v3(yx[s], yy[s], yz[s]), org);
-            double len = pn_length(d);
-            if (!(len > 0.0)) continue;
-            /* Start m before org and end m past y (see the header): contact blockers stay candidates. */
-            double delta = e->margin / len;
-            pn_vec3 o = pn_madd(org, d, -delta);
-            float tfar = (float)(1.0 + 3.0 * delta);
-            if ((double)tfar < 1.0 + 2.0 * delta) tfar = round_up(1.0 + 2.0 * delta);
-            rk->org_x[l] = (float)o.x, rk->org_y[l] = (float)o.y, rk->org_z[l] = (float)o.z;
-            rk->dir_x[l] = (float)d.x, rk->dir_y[l] = (float)d.y, rk->dir_z[l] = (float)d.z;
-            rk->tnear[l] = 0.0f;
-            rk->tfar[l] = tfar;
-            rk->time[l] = 0.0f;
-            rk->mask[l] = ~(self_bit | (target[s] >= 0 ? e->bit[target[s]] : 0u));
-            rk->id[l] = (unsigned)s;
-            rk->flags[l] = 0;
-            valid[k][l] = -1;
+        for (int k = 0; k < np; ++k) {
+            int s0 = base + k * PACKET;
+            _Alignas(64) double px[PACKET], py[PACKET], pz[PACKET], pg[PACKET];
+            int32_t pt[PACKET];
+            const double *kx = yx + s0, *ky = yy + s0, *kz = yz + s0, *kg = g + s0;
+            const int32_t *kt = target + s0;
+            if (n - s0 < PACKET) { /* the last, partial packet: padded with untested segments */
+                for (int l = 0; l < PACKET; ++l) {
+                    bool in = s0 + l < n;
+                    px[l] = in ? yx[s0 + l] : org.x, py[l] = in ? yy[s0 + l] : org.y, pz[l] = in ? yz[s0 + l] : org.z;
+                    pt[l] = in ? target[s0 + l] : -1, pg[l] = in ? g[s0 + l] : 0.0;
+                }
+                kx = px, ky = py, kz = pz, kt = pt, kg = pg;
+            }
+            fill_packet(&r[k], valid[k], org, e->margin, self_bit, e->bit, s0, kx, ky, kz, kt, kg);
+            /* a tested segment whose target has no mask bit of its own */
+            int unmasked = 0;
+            for (int l = 0; l < PACKET; ++l) unmasked |= valid[k][l] & (kt[l] >= 0) & (r[k].mask[l] == ~self_bit);
+            q.check_ends |= unmasked != 0;
         }
         _mm_setcsr(q.embree_csr);
         for (int k = 0; k < np; ++k) rtcOccluded16(valid[k], e->scene, &q.rtc, &r[k]);

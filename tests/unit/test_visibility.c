@@ -295,7 +295,7 @@ static void test_backends_agree(void **st) {
         assert_int_equal(c[k].embree_fn_unexplained, 0);
         /* Away from edges and grazing angles Embree is exact; at edges (1e-12 .. 1e-3) it missed
          * none here (bound 1 in 1000); of the grazing segments (half of them within 1e-4 of
-         * parallel to the plane they cross) it missed 129 of 24317 (bound 1 in 100). */
+         * parallel to the plane they cross) it missed 130 of 24317 (bound 1 in 100). */
         if (k == 0 || k == 1 || k == 4) assert_int_equal(c[k].embree_fn, 0);
         else assert_true(c[k].embree_fn * (k == 2 ? 1000 : 100) <= c[k].tested);
     }
