@@ -34,11 +34,16 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
 #define FTZ_DAZ 0x8040u       /* MXCSR flush-to-zero (bit 15) and denormals-are-zero (bit 6) */
 #define PACKET 16
 #define CHUNK 64              /* rays set up per MXCSR switch */
-/* Certain hits (certain_hit): Embree's float error in a hit's distance to an edge and in t |D|,
- * in units of 2^-24 (far + |org| + |dir|) / cos, assumed at most ERR_K (times tri_fast's factors
- * for the edge distances, at most T_FACTOR for t): a forward error analysis of its Moeller-
- * Trumbore test (C = v0 - O, R = C x D, U = R.e2, den = Ng.D, ~6 roundings each, rcp with one
- * Newton step) plus the rounding of vertices and rays to float gives ~50. */
+/* Certain hits (certain_hit): Embree's float error in a hit's distance to an edge and in t |D| is
+ * bounded by e = 2^-24 (ERR_ABS |org| + ERR_K (|D| + lmax)) / cos (times tri_fast's factors for
+ * the edge distances, T_FACTOR for t). Forward error analysis of its Moeller-Trumbore test: the
+ * operations (C = v0 - O, R = C x D, U = R.e2, den = Ng.D, T = Ng.C, ~6 roundings each, rcp with
+ * a Newton step) err relative to |C| <= (1 + 2 delta) |D| + lmax (the hit is on the triangle, at
+ * t <= tfar) and to the edges, ~50 x 2^-24 (|D| + lmax) / cos; rounding the ray to float moves
+ * it by <= sqrt(3) 2^-24 (|O| + |D|), the crossing by that / cos; rounding the vertices is in
+ * tri_fast itself (it reads the float vertices). lmax: the longest edge of any triangle.
+ * Measured: test_embree_certain_hits passes with both constants divided by 128, fails at 0. */
+#define ERR_ABS 4.0
 #define ERR_K 128.0
 #define T_FACTOR 4.0
 #define FAST_COS_MIN2 (1.0 / 64.0) /* squared: below cos 1/8 the float hit point is too unsure */
@@ -63,7 +68,7 @@ struct pn_embree {
     RTCScene scene;
     const pn_prim *prims;
     double margin;
-    double far;      /* largest |coordinate vector| of any primitive's box corner */
+    double lmax;     /* longest edge of a fattened float triangle */
     bool masks;      /* this Embree honours ray masks */
     unsigned *bit;   /* per primitive: its mask bit, or 0 when it shares a geometry */
     int32_t *ids;    /* primitive indices, grouped by geometry */
@@ -82,7 +87,7 @@ typedef struct query_ctx {
     const double *yx, *yy, *yz;
     const int32_t *target;
     double margin;
-    double err_unit, err_far; /* certain_hit: e = err_unit (err_far + |dir|) / cos */
+    double err_abs, err_rel; /* certain_hit: e = (err_abs + err_rel |D|) / cos */
     unsigned caller_csr, embree_csr;
 } query_ctx;
 
@@ -107,7 +112,7 @@ static inline float hit_f(struct RTCHitN *h, unsigned N, int k, unsigned i) { re
  * near an edge of our triangle, nor near either end of the segment, nor grazing), so it needs
  * neither the double re-test nor our 192-byte primitive record. Float ray: O = org - delta d,
  * D = d (rounded), delta |d| in [margin, sqrt(3) margin] (fill_packet); hit at t (the filter's tfar) with barycentrics (w, u, v).
- * With cos = |Ng.D| / |Ng||D| >= 1/8, e = err_unit (far + |org| + |D|) / cos bounds (ERR_K) the
+ * With cos = |Ng.D| / |Ng||D| >= 1/8, e = (err_abs + err_rel |D|) / cos bounds (ERR_K) the
  * float error of the hit's distances to the edges (times tri_fast's factors) and of t |D| (times
  * T_FACTOR), against the exact crossing of our segment with our triangle's plane; so:
  *   - l_j >= alpha + beta_j e: the crossing is inside our triangle by > 0 (tri_fast);
@@ -125,7 +130,7 @@ static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r
     double nd = nx * dx + ny * dy + nz * dz, nn = nx * nx + ny * ny + nz * nz, dd = dx * dx + dy * dy + dz * dz;
     if (!(nd * nd >= FAST_COS_MIN2 * nn * dd)) return false;
     double len = sqrt(dd);
-    double e = q->err_unit * (q->err_far + len) * sqrt(nn * dd) / fabs(nd) * (1.0 + 0x1p-30);
+    double e = (q->err_abs + q->err_rel * len) * sqrt(nn * dd) / fabs(nd) * (1.0 + 0x1p-30);
     double u = hit_f(h, N, 3, i), v = hit_f(h, N, 4, i);
     if (!(1.0 - u - v >= alpha + f->beta[0] * e && u >= alpha + f->beta[1] * e && v >= alpha + f->beta[2] * e))
         return false;
@@ -222,18 +227,20 @@ static int polygon_of(const pn_prim *p, pn_vec3 *v) {
  * (the height, ~h_j) and b = min over the other two s_j(vf_k) (~ -margin), as l >= 0 sums to 1.
  * So l_j >= (-b + E_j) / (a - b) puts the point inside by E_j. Embree's error in s_j (Moeller-
  * Trumbore): e for the barycentrics it computes (u, v), (l_j+1 + l_j+2) / l_j times that for the
- * one it derives (w = 1 - u - v; l_i: edge lengths; any vertex may be its v0), plus a term from
- * the rounding of Ng that scales the hit's offset from v0 (lmax^3 / (2 area far), tiny for mesh
- * triangles). Rounded up: conservative. */
-static tri_fast tri_fast_of(const pn_vec3 *v, const pn_vec3 n, const float *vf, double far) {
+ * one it derives (w = 1 - u - v; l_i: edge lengths; any vertex may be its v0), plus G e from the
+ * rounding of Ng (relative error ~15 2^-24 lmax^2 / (2 area cos)), which scales the hit's offset
+ * from v0 (<= lmax; e >= ERR_K 2^-24 lmax / cos). Rounded up: conservative. *lmax_out: the
+ * longest edge. */
+static tri_fast tri_fast_of(const pn_vec3 *v, const pn_vec3 n, const float *vf, double *lmax_out) {
     const tri_fast never = {INFINITY, {INFINITY, INFINITY, INFINITY}};
     pn_vec3 f[3];
     double l[3], lmax = 0.0;
     for (int k = 0; k < 3; ++k) f[k] = pn_v3(vf[3 * k], vf[3 * k + 1], vf[3 * k + 2]);
     for (int k = 0; k < 3; ++k) lmax = fmax(lmax, l[k] = pn_length(pn_sub(f[(k + 2) % 3], f[(k + 1) % 3])));
     double area2 = pn_length(pn_cross(pn_sub(f[1], f[0]), pn_sub(f[2], f[0])));
-    double G = lmax * lmax * lmax / (area2 * far);
-    if (!(G < 1.0) || !(far > 0.0)) return never;
+    *lmax_out = lmax;
+    double G = 32.0 / ERR_K * lmax * lmax / area2;
+    if (!(G <= T_FACTOR - 1.0)) return never; /* the same Ng rounding moves t |D| by <= G e */
     tri_fast r = {0.0f, {0.0f, 0.0f, 0.0f}};
     double alpha = 0.0;
     for (int j = 0; j < 3; ++j) {
@@ -282,9 +289,11 @@ static void add_geometry(pn_embree *e, enum RTCGeometryType type, const int32_t 
         }
         for (size_t i = 0; i < count; ++i) {
             pn_vec3 v[4];
+            double lmax = 0.0;
             polygon_of(&e->prims[ids[i]], v);
             fatten(v, k, e->margin, vb + 3 * k * i);
-            if (k == 3) e->fast[ids - e->ids + i] = tri_fast_of(v, e->prims[ids[i]].n, vb + 3 * k * i, e->far);
+            if (k == 3) e->fast[ids - e->ids + i] = tri_fast_of(v, e->prims[ids[i]].n, vb + 3 * k * i, &lmax);
+            e->lmax = fmax(e->lmax, lmax);
             for (int c = 0; c < k; ++c) ib[k * i + c] = (unsigned)(k * i + c);
         }
         rtcSetGeometryOccludedFilterFunction(geo, occlusion_filter);
@@ -314,9 +323,6 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
         lo = pn_vmin(lo, a);
         hi = pn_vmax(hi, b);
     }
-    /* far bounds |v| of every vertex: each coordinate is within max(|lo_k|, |hi_k|). */
-    pn_vec3 big = pn_vmax(pn_v3(fabs(lo.x), fabs(lo.y), fabs(lo.z)), pn_v3(fabs(hi.x), fabs(hi.y), fabs(hi.z)));
-    e->far = n ? pn_length(big) : 0.0;
     e->margin = n ? ldexp(fmax(pn_length(lo), pn_length(hi)) + pn_length(pn_sub(hi, lo)), -17) : 0.0;
     e->dev = rtcNewDevice(NULL);
     if (!e->dev) {
@@ -414,8 +420,8 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
     q.yx = yx, q.yy = yy, q.yz = yz;
     q.target = target;
     q.margin = e->margin;
-    q.err_unit = ERR_K * 0x1p-24;
-    q.err_far = e->far * (1.0 + 0x1p-20) + pn_length(org) * (1.0 + 0x1p-20) + 16.0 * e->margin; /* fattened vertices move <= 8 margin, O by margin */
+    q.err_rel = ERR_K * 0x1p-24 * (1.0 + 0x1p-20);
+    q.err_abs = (ERR_ABS * (pn_length(org) + 2.0 * e->margin) + ERR_K * e->lmax) * 0x1p-24 * (1.0 + 0x1p-20);
     q.caller_csr = _mm_getcsr();
     q.embree_csr = q.caller_csr | FTZ_DAZ;
     unsigned self_bit = self >= 0 ? e->bit[self] : 0;
