@@ -54,7 +54,7 @@ typedef struct job {
     pn_progress progress;
 } job;
 
-/* What one tile (probe block) adds to the job's counters. */
+/* What a thread's tiles (probe blocks) add to the job's counters (worker: added once). */
 typedef struct tile_counts {
     uint64_t eye;
     pn_sample_counts cnt;
@@ -191,29 +191,26 @@ static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
     assert(finite || jb->plant >= 0);
 }
 
-static void run_tile(job *jb, size_t t) {
+static void run_tile(job *jb, size_t t, tile_counts *tc) {
     int tx = (int)(t % jb->tiles_x), ty = (int)(t / jb->tiles_x);
     int x1 = (tx + 1) * TILE < jb->cam.width ? (tx + 1) * TILE : jb->cam.width;
     int y1 = (ty + 1) * TILE < jb->cam.height ? (ty + 1) * TILE : jb->cam.height;
-    tile_counts tc = {.first_bad = -1};
     for (int j = ty * TILE; j < y1; ++j)
-        for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, &tc);
-    job_add_counts(jb, &tc);
+        for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, tc);
     jb->done[t] = 1;
     pn_progress_add(&jb->progress, (uint64_t)(x1 - tx * TILE) * (uint64_t)(y1 - ty * TILE));
 }
 
-static void run_probe_block(job *jb, size_t b) {
+static void run_probe_block(job *jb, size_t b, tile_counts *tc) {
     const pn_integrator *it = jb->it;
     const pn_render_settings *s = &it->s;
     size_t end = (b + 1) * PROBE_BLOCK < jb->nprobes ? (b + 1) * PROBE_BLOCK : jb->nprobes;
     const double one[3] = {1.0, 1.0, 1.0};
-    tile_counts tc = {.first_bad = -1};
     for (size_t i = b * PROBE_BLOCK; i < end; ++i) {
         pn_accum3 acc;
         pn_accum3_reset(&acc);
         uint64_t ph = pixel_hash(jb, i);
-        for (int e = 0; e < s->spp; ++e) shade(jb, ph, e, jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &tc.cnt);
+        for (int e = 0; e < s->spp; ++e) shade(jb, ph, e, jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &tc->cnt);
         if (jb->plant == (int64_t)i) pn_accum3_add(&acc, (const double[3]){NAN, 0.0, 0.0});
         for (int c = 0; c < 3; ++c) {
             jb->E[i][c] = pn_accum3_mean(&acc, c);
@@ -221,28 +218,32 @@ static void run_probe_block(job *jb, size_t b) {
         }
         /* The spp rounds share one accumulator (splitting it would change the bits), so for
          * probes a "sample" is the probe's whole estimate. */
-        if (!finite3(jb->E[i]) || !finite3(jb->se[i])) ++tc.bad_samples, note_bad_pixel(&tc, (int64_t)i);
+        if (!finite3(jb->E[i]) || !finite3(jb->se[i])) ++tc->bad_samples, note_bad_pixel(tc, (int64_t)i);
         assert((finite3(jb->E[i]) && finite3(jb->se[i])) || jb->plant >= 0);
     }
-    job_add_counts(jb, &tc);
     jb->done[b] = 1;
     pn_progress_add(&jb->progress, end - b * PROBE_BLOCK);
 }
 
-/* Claims and runs the next item; false when none is left or a stop was requested. */
-static bool run_next(job *jb) {
+/* Claims and runs the next item, adding its counts to the thread's *tc; false when none is left
+ * or a stop was requested. */
+static bool run_next(job *jb, tile_counts *tc) {
     if (atomic_load(&stop_flag)) return false;
     size_t t = atomic_fetch_add(&jb->next, 1);
     if (t >= jb->nitems) return false;
-    if (jb->img) run_tile(jb, t);
-    else run_probe_block(jb, t);
+    if (jb->img) run_tile(jb, t, tc);
+    else run_probe_block(jb, t, tc);
     return true;
 }
 
+/* Each thread sums its items' counts privately and adds them to the job's once, at its end:
+ * per item, the job's shared atomic counters moved between the cores five times a tile. */
 static void *worker(void *arg) {
     job *jb = arg;
-    while (run_next(jb)) {
+    tile_counts tc = {.first_bad = -1};
+    while (run_next(jb, &tc)) {
     }
+    job_add_counts(jb, &tc);
     return NULL;
 }
 
@@ -257,7 +258,9 @@ static int run(job *jb, int threads, pn_render_stats *st, pn_error *err) {
         if (pthread_create(&tids[started], NULL, worker, jb) != 0) break;
     if (jb->progress.enabled) {
         /* The calling thread draws the bar and works between draws. */
-        while (run_next(jb)) pn_progress_draw(&jb->progress);
+        tile_counts tc = {.first_bad = -1};
+        while (run_next(jb, &tc)) pn_progress_draw(&jb->progress);
+        job_add_counts(jb, &tc);
     } else {
         worker(jb);
     }
