@@ -178,9 +178,9 @@ static void check_block(pn_world *ref, pn_world *const *w, int nw, double margin
         pn_occluded_block(w[k], x, self, b, got);
         pn_visibility v = pn_world_visibility(w[k]);
         for (int j = 0; j < b->n; ++j) {
-            /* The brute-force kernel may mark untested (g == 0) segments blocked: callers
-             * multiply by g, and shadow_block.h promises only the tested ones. */
-            if (got[j] == expect[j] || (v == PN_VIS_BRUTE_FORCE && b->g[j] == 0.0)) continue;
+            /* Untested (g == 0) segments must come back unblocked from every back-end (world.h):
+             * expect[j] is 0 for them. */
+            if (got[j] == expect[j]) continue;
             if (v == PN_VIS_BRUTE_FORCE) c->brute_diff++;
             else if (v == PN_VIS_BVH) c->bvh_diff++;
             else if (got[j]) c->embree_fp++;
