@@ -54,8 +54,9 @@ bool pn_sa_point_to_area(const pn_integrator *it, pn_vec3 x) {
     const pn_prim *prims = NULL;
     for (int l = 0; l < it->lights.n; ++l) {
         const pn_light_info *li = &it->lights.info[l];
-        if (li->sa_rect) { /* the common case, from the precomputed frame */
-            if (!(pn_sa_rect_frame_ratio(&li->sa_frame, x) <= R)) return false;
+        if (li->sa_rect || li->sa_flat) { /* precomputed: a lone rectangle, a flat mesh */
+            double r = li->sa_rect ? pn_sa_rect_frame_ratio(&li->sa_frame, x) : pn_sa_flat_jacobian_ratio(&li->sa_bound, x);
+            if (!(r <= R)) return false;
             continue;
         }
         if (!prims) prims = pn_world_prims(it->world);

@@ -31,6 +31,33 @@ static double flux_per_radiance(const pn_light *l, double area) {
     return per_side * sides * area;
 }
 
+/* The flat bound of a mesh light's triangles (solid_angle.h), or false when they do not lie in
+ * one plane to 1e-9 of their extent (the integrator then bounds them one by one). */
+static bool sa_flat_bound(const pn_prim *t, int32_t n, pn_sa_flat_bound *b) {
+    pn_vec3 lo = t[0].p, hi = t[0].p, m = pn_v3(0, 0, 0);
+    for (int32_t i = 0; i < n; ++i) {
+        if (t[i].type != PN_PRIM_TRIANGLE) return false;
+        pn_vec3 v[3] = {t[i].p, pn_add(t[i].p, t[i].a), pn_add(t[i].p, t[i].b)};
+        for (int k = 0; k < 3; ++k)
+            lo = pn_v3(fmin(lo.x, v[k].x), fmin(lo.y, v[k].y), fmin(lo.z, v[k].z)),
+            hi = pn_v3(fmax(hi.x, v[k].x), fmax(hi.y, v[k].y), fmax(hi.z, v[k].z));
+        pn_vec3 nt = pn_cross(t[i].a, t[i].b);
+        m = pn_add(m, pn_dot(nt, m) < 0.0 ? pn_neg(nt) : nt); /* area-weighted, one orientation */
+    }
+    if (!(pn_length(m) > 0.0)) return false;
+    b->m = pn_normalize(m), b->p = t[0].p;
+    b->c = pn_scale(pn_add(lo, hi), 0.5);
+    b->rho = 0.0, b->dev = 0.0;
+    for (int32_t i = 0; i < n; ++i) {
+        pn_vec3 v[3] = {t[i].p, pn_add(t[i].p, t[i].a), pn_add(t[i].p, t[i].b)};
+        for (int k = 0; k < 3; ++k) {
+            b->rho = fmax(b->rho, pn_length(pn_sub(v[k], b->c)));
+            b->dev = fmax(b->dev, fabs(pn_dot(pn_sub(v[k], b->p), b->m)));
+        }
+    }
+    return b->dev <= 1e-9 * pn_length(pn_sub(hi, lo));
+}
+
 int pn_lights_init(pn_lights *ls, const pn_scene *scene, const pn_world *world, pn_light_selection sel,
                    pn_disk_warp dw, pn_triangle_warp tw, pn_error *err) {
     memset(ls, 0, sizeof *ls);
@@ -61,6 +88,7 @@ int pn_lights_init(pn_lights *ls, const pn_scene *scene, const pn_world *world, 
         li->is_sphere = li->light->geom.type == PN_SHAPE_SPHERE;
         const pn_prim *p0 = li->nprims == 1 ? &prims[li->first_prim] : NULL;
         li->sa_rect = p0 && p0->type == PN_PRIM_PARALLELOGRAM && pn_sa_rect_frame_make(&li->sa_frame, p0->p, p0->a, p0->b);
+        li->sa_flat = li->light->geom.type == PN_SHAPE_MESH && sa_flat_bound(&prims[li->first_prim], li->nprims, &li->sa_bound);
         const double *L = li->light->radiance;
         li->power = flux_per_radiance(li->light, li->area) * (L[0] + L[1] + L[2]) / 3.0;
         weights[l] = sel == PN_SELECT_UNIFORM ? 1.0 : li->power;

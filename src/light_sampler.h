@@ -42,10 +42,12 @@ typedef struct pn_light_info {
     double power;         /* mean over RGB of the radiant flux */
     bool is_sphere;
     pn_distrib1d triangles; /* mesh lights: triangle by area (n = 0 otherwise) */
-    /* A lone rectangle's frame, for the solid-angle estimator's per-shading-point switch
-     * (integrator_sa.c): sa_rect says it is set. */
-    bool sa_rect;
+    /* For the solid-angle estimator's per-shading-point switch (integrator_sa.c): a lone
+     * rectangle's frame (sa_rect says it is set) and a mesh light's flat bound (sa_flat: its
+     * vertices lie within 1e-9 of its extent of one plane). */
+    bool sa_rect, sa_flat;
     pn_sa_rect_frame sa_frame;
+    pn_sa_flat_bound sa_bound;
 } pn_light_info;
 
 typedef struct pn_lights {

@@ -199,6 +199,23 @@ static inline double pn_sa_parallelogram_jacobian_ratio(pn_vec3 x, pn_vec3 o, pn
     return pn_sa_cube_ratio(rmax2 * pn_length2(nl), dn * dn); /* r_min >= h = |dn| / |n|: an upper bound */
 }
 
+/* A flat mesh light (every vertex within dev of the plane through p with unit normal m; all
+ * vertices within rho of c): every triangle's points lie within dev of that plane, so from x at
+ * height h its nearest point is at least |h| - dev away and its farthest at most |x - c| + rho,
+ * and ((|x - c| + rho) / (|h| - dev))^3 bounds the spread of every triangle at once: O(1) per
+ * point instead of a loop over the triangles (blinds: 256). Infinity when |h| <= dev. */
+typedef struct pn_sa_flat_bound {
+    pn_vec3 p, m, c;
+    double dev, rho;
+} pn_sa_flat_bound;
+
+static inline double pn_sa_flat_jacobian_ratio(const pn_sa_flat_bound *b, pn_vec3 x) {
+    double h = fabs(pn_dot(pn_sub(x, b->p), b->m)) - b->dev;
+    if (!(h > 0.0)) return INFINITY;
+    double far = pn_length(pn_sub(x, b->c)) + b->rho;
+    return pn_sa_cube_ratio(far * far, h * h);
+}
+
 static inline double pn_sa_triangle_jacobian_ratio(pn_vec3 x, pn_vec3 v0, pn_vec3 v1, pn_vec3 v2) {
     double rmax2 = pn_sa_max(pn_sa_max(pn_length2(pn_sub(v0, x)), pn_length2(pn_sub(v1, x))), pn_length2(pn_sub(v2, x)));
     pn_vec3 nl = pn_cross(pn_sub(v1, v0), pn_sub(v2, v0));

@@ -5,7 +5,7 @@
  *   never below the brute-force spread (201 x 201 grid over each light) and tight (5 %) for
  *   rectangles and disks, so where the true spread is below R / 1.05 it fires and where it is
  *   above R it does not; R = 1, MIS, sphere lights and lone triangles never switch (a mesh's
- *   triangles do).
+ *   triangles do: a flat mesh by one bound for all, checked against the brute force too).
  * - The switched estimate agrees with pure solid-angle sampling: two-sample z-test on 2^20
  *   independent samples each, |z| <= 4.5 (two-sided false-alarm rate 6.8e-6 per check;
  *   15 checks: ~1e-4 per run; fixed seeds, so a run is reproducible).
@@ -43,6 +43,9 @@ static const char *head =
 #define DISK "{\"type\":\"disk\",\"center\":[1,0.5,1.2],\"normal\":[-0.3,-0.2,-1],\"radius\":0.3,\"radiance\":[30,30,30]}"
 #define MESH "{\"type\":\"mesh\",\"positions\":[[-0.5,-0.5,2],[-0.5,0.5,2.1],[0.5,-0.5,1.9],[0.5,0.5,2]]," \
              "\"indices\":[[0,1,2],[1,3,2]],\"radiance\":[10,10,10]}"
+/* The same mesh bent along its diagonal: not flat, bounded triangle by triangle. */
+#define MESH_BENT "{\"type\":\"mesh\",\"positions\":[[-0.5,-0.5,2],[-0.5,0.5,2.1],[0.5,-0.5,1.9],[0.5,0.5,2.3]]," \
+                  "\"indices\":[[0,1,2],[1,3,2]],\"radiance\":[10,10,10]}"
 #define SPHERE "{\"type\":\"sphere\",\"center\":[0.3,0,2],\"radius\":0.4,\"radiance\":[2,2,2]}"
 #define BLOCKER ",{\"type\":\"parallelogram\",\"origin\":[-0.2,-0.2,0.8],\"edge1\":[0.3,0,0],\"edge2\":[0,0.4,0],\"material\":\"g\"}"
 
@@ -144,6 +147,7 @@ static void dispatch_case(const char *name, const char *lights, bool tight_shape
         bool tight = tight_shapes;
         for (int l = 0; l < f.it.lights.n; ++l) {
             const pn_light_info *li = &f.it.lights.info[l];
+            double brute_l = 1.0;
             for (int k = 0; k < li->nprims; ++k) {
                 const pn_prim *p = &prims[li->first_prim + k];
                 double b = bound_ratio(p, x), t = brute_ratio(p, x);
@@ -158,7 +162,14 @@ static void dispatch_case(const char *name, const char *lights, bool tight_shape
                 check_prepared(p, x, b);
                 /* A lone triangle never switches (the area kernel is not the cheaper there). */
                 bool eligible = !(p->type == PN_PRIM_TRIANGLE && li->nprims == 1);
-                brute = fmax(brute, eligible ? t : INFINITY), bound = fmax(bound, eligible ? b : INFINITY);
+                brute_l = fmax(brute_l, t);
+                brute = fmax(brute, eligible ? t : INFINITY);
+                if (!li->sa_flat) bound = fmax(bound, eligible ? b : INFINITY);
+            }
+            if (li->sa_flat) { /* a flat mesh: one bound for all its triangles */
+                double b = pn_sa_flat_jacobian_ratio(&li->sa_bound, x);
+                if (!(b >= brute_l * (1.0 - 1e-9))) fail_msg("%s: flat bound %.17g below the brute-force %.17g", name, b, brute_l);
+                bound = fmax(bound, b);
             }
         }
         for (int r = 0; r < 4; ++r) {
@@ -189,8 +200,13 @@ static void test_dispatch_matches_ratio(void **state) {
     dispatch_case("disk", DISK, true);
     dispatch_case("rectangle + disk", RECT "," DISK, true);
     dispatch_case("mesh", MESH, false);
-    /* A sphere light never switches, alone or beside a planar light. */
+    dispatch_case("bent mesh", MESH_BENT, false);
     fixture f;
+    setup(&f, "", MESH "," MESH_BENT, NULL);
+    assert_true(f.it.lights.info[0].sa_flat);  /* coplanar triangles: one bound */
+    assert_false(f.it.lights.info[1].sa_flat); /* bent: triangle by triangle */
+    teardown(&f);
+    /* A sphere light never switches, alone or beside a planar light. */
     setup(&f, "", SPHERE "," RECT, NULL);
     f.it.sa_switch_ratio = 1e12;
     assert_false(pn_sa_point_to_area(&f.it, pn_v3(0.1, 0.2, 0.0)));

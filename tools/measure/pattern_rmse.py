@@ -94,6 +94,8 @@ def relmse(binary, scene, ref, res, pattern, est, rays, seed, work, split=None, 
          "--pixel-sampling", "center", "--pattern", pattern, "--shadow-rays", str(rays),
          "--light-sampling", est, "--threads", "1", "--seed", str(seed)] + list(extra))
     rep = os.path.join(work, "c.json")
+    if os.path.exists(rep):
+        os.remove(rep)  # never read a previous comparison's figure (compare's exit status is its verdict)
     subprocess.run([binary, "compare", "--mode", "analytic", ref, out, "--json", rep, "--quiet"],
                    stdout=subprocess.DEVNULL)
     with open(rep) as f:
