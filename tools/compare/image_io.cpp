@@ -99,6 +99,70 @@ void precheck_exr_header(const std::string &path)
              one_line(exr_message.empty() ? exr_get_default_error_message(rv) : exr_message));
 }
 
+// The renderer's film limits (scene.h): no render is larger.
+void check_film_limits(const std::string &path, long long width, long long height)
+{
+    if (width > kMaxSide || height > kMaxSide || width * height > kMaxPixels)
+        fail(path + ": image too large (" + std::to_string(width) + "x" + std::to_string(height) +
+             "; at most " + std::to_string(kMaxSide) + " per side and " +
+             std::to_string(kMaxPixels) + " pixels)");
+}
+
+// ---- WebP header pre-check --------------------------------------------------------------
+// OpenImageIO's WebP reader allocates and decodes the whole canvas inside open(): a 30-byte
+// lossless header declaring 7681 x 14801 cost 455 MB and 0.4 s (fuzz_oiio) before our size
+// check refused it. The canvas size is read here the way libwebp's WebPGetInfo reads it (a
+// RIFF container with a VP8X, VP8L or "VP8 " chunk, or a bare VP8L or VP8 key-frame
+// bitstream), and a canvas beyond the film limits is refused with the same message first.
+// Anything else, and every canvas within the limits, is left to OpenImageIO.
+unsigned le(const unsigned char *p, int n)
+{
+    unsigned v = 0;
+    for (int i = n - 1; i >= 0; i--) v = v << 8 | p[i];
+    return v;
+}
+
+// n: the bytes at p; chunk: the bitstream's size (its RIFF chunk size, or the file's).
+bool webp_bitstream_size(const unsigned char *p, size_t n, size_t chunk, long long *w, long long *h)
+{
+    if (n >= 5 && p[0] == 0x2f && (p[4] >> 5) == 0) { // VP8L: 14-bit width-1, height-1
+        unsigned bits = le(p + 1, 4);
+        *w = (bits & 0x3fff) + 1;
+        *h = ((bits >> 14) & 0x3fff) + 1;
+        return true;
+    }
+    if (n >= 10 && p[3] == 0x9d && p[4] == 0x01 && p[5] == 0x2a) { // VP8: libwebp's VP8GetInfo
+        unsigned bits = le(p, 3);
+        bool key_frame = !(bits & 1), profile_ok = ((bits >> 1) & 7) <= 3, shown = (bits >> 4) & 1;
+        *w = le(p + 6, 2) & 0x3fff;
+        *h = le(p + 8, 2) & 0x3fff;
+        return key_frame && profile_ok && shown && (bits >> 5) < chunk && *w > 0 && *h > 0;
+    }
+    return false;
+}
+
+void precheck_webp_header(const std::string &path)
+{
+    unsigned char b[64] = {0};
+    std::ifstream f(path, std::ios::binary);
+    f.read(reinterpret_cast<char *>(b), sizeof b);
+    size_t n = (size_t)f.gcount();
+    long long w = 0, h = 0;
+    bool known = false;
+    if (n >= 20 && !std::memcmp(b, "RIFF", 4) && !std::memcmp(b + 8, "WEBP", 4)) {
+        if (!std::memcmp(b + 12, "VP8X", 4) && n >= 30) {
+            w = (long long)le(b + 24, 3) + 1;
+            h = (long long)le(b + 27, 3) + 1;
+            known = true;
+        } else if (!std::memcmp(b + 12, "VP8L", 4) || !std::memcmp(b + 12, "VP8 ", 4)) {
+            known = webp_bitstream_size(b + 20, n - 20, le(b + 16, 4), &w, &h);
+        }
+    } else {
+        known = webp_bitstream_size(b, n, n, &w, &h);
+    }
+    if (known) check_film_limits(path, w, h);
+}
+
 bool is_variance(const std::string &name) { return name.rfind(kVarPrefix, 0) == 0; }
 
 // Every channel of every subimage (EXR parts) that has the size of the first, as float.
@@ -163,6 +227,7 @@ Raw read_raw(const std::string &path)
     if (!std::filesystem::exists(path, ec)) fail(path + ": no such file");
     if (std::filesystem::is_directory(path, ec)) fail(path + ": is a directory, not an image");
     precheck_exr_header(path);
+    precheck_webp_header(path);
     auto in = ImageInput::open(path);
     if (!in) fail(path + ": cannot read: " + one_line(OIIO::geterror()));
     Raw raw;
@@ -182,11 +247,7 @@ Raw read_raw(const std::string &path)
         long long nval = (long long)spec.width * spec.height * spec.nchannels;
         // The renderer's film limits (scene.h): no render is larger, and a 43-byte WebP file
         // declaring 7681 x 14457 x 4 made us allocate 1.7 GB (fuzz_oiio; regressions/oiio/).
-        if (spec.width > kMaxSide || spec.height > kMaxSide ||
-            (long long)spec.width * spec.height > kMaxPixels)
-            fail(path + ": image too large (" + std::to_string(spec.width) + "x" +
-                 std::to_string(spec.height) + "; at most " + std::to_string(kMaxSide) +
-                 " per side and " + std::to_string(kMaxPixels) + " pixels)");
+        check_film_limits(path, spec.width, spec.height);
         if (nval > kMaxValues)
             fail(path + ": image too large (" + std::to_string(spec.width) + "x" +
                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) + ")");
