@@ -45,7 +45,8 @@ static inline double prim_jacobian_ratio(const pn_prim *p, bool mesh, pn_vec3 x)
     }
 }
 
-bool pn_sa_point_to_area(const pn_integrator *it, pn_vec3 x) {
+/* Inline: it runs at every shading point, before the kernel. */
+static inline bool point_to_area(const pn_integrator *it, pn_vec3 x) {
     double R = it->sa_switch_ratio;
     /* Only the solid-angle estimator; not with the planted "drop-light-cos" bias, which is a bug
      * of area sampling that a solid-angle render must not inherit. */
@@ -55,8 +56,10 @@ bool pn_sa_point_to_area(const pn_integrator *it, pn_vec3 x) {
     for (int l = 0; l < it->lights.n; ++l) {
         const pn_light_info *li = &it->lights.info[l];
         if (li->sa_rect || li->sa_flat) { /* precomputed: a lone rectangle, a flat mesh */
-            double r = li->sa_rect ? pn_sa_rect_frame_ratio(&li->sa_frame, x) : pn_sa_flat_jacobian_ratio(&li->sa_bound, x);
-            if (!(r <= R)) return false;
+            double a, b;
+            if (li->sa_rect) pn_sa_rect_frame_r2(&li->sa_frame, x, &a, &b);
+            else pn_sa_flat_r2(&li->sa_bound, x, &a, &b);
+            if (!pn_sa_cube_within(a, b, R)) return false;
             continue;
         }
         if (!prims) prims = pn_world_prims(it->world);
@@ -65,6 +68,8 @@ bool pn_sa_point_to_area(const pn_integrator *it, pn_vec3 x) {
     }
     return true;
 }
+
+bool pn_sa_point_to_area(const pn_integrator *it, pn_vec3 x) { return point_to_area(it, x); }
 
 /* Prepared samplers of the single-primitive lights at one shading point, made on first use;
  * mesh lights (a triangle per sample) are prepared per sample instead. */
@@ -348,7 +353,7 @@ void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, 
      * to the factor R, the whole point goes to the (vectorised, several times cheaper) area
      * kernel; one exact density per point, so the estimate stays unbiased. Decided here, before
      * the solid-angle loop's large frame is set up. */
-    if (pn_sa_point_to_area(it, x)) {
+    if (point_to_area(it, x)) {
         cnt->switched_points += 1;
         cnt->rays += pn_integrator_sample_area(it, x, n, self, pattern, select_key, scale, acc);
         return;

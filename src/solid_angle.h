@@ -154,6 +154,13 @@ static inline double pn_sa_cube_ratio(double rmax2, double rmin2) { /* (r_max / 
     double q2 = rmax2 / rmin2;
     return q2 * sqrt(q2);
 }
+/* pn_sa_cube_ratio(rmax2, rmin2) <= R without the square root (the same up to rounding): the
+ * per-shading-point test of integrator_sa.c sits on every point's critical path. */
+static inline bool pn_sa_cube_within(double rmax2, double rmin2, double R) {
+    if (!(rmin2 > 0.0)) return false;
+    double q2 = rmax2 / rmin2;
+    return q2 * q2 * q2 <= R * R;
+}
 
 static inline double pn_sa_disk_jacobian_ratio(pn_vec3 x, pn_vec3 c, pn_vec3 n, double r) {
     pn_vec3 d = pn_sub(x, c);
@@ -182,12 +189,18 @@ static inline bool pn_sa_rect_frame_make(pn_sa_rect_frame *f, pn_vec3 o, pn_vec3
 
 /* x's coordinates in the frame give the nearest point (the clamped foot) and the farthest
  * corner exactly. */
-static inline double pn_sa_rect_frame_ratio(const pn_sa_rect_frame *f, pn_vec3 x) {
+static inline void pn_sa_rect_frame_r2(const pn_sa_rect_frame *f, pn_vec3 x, double *rmax2, double *rmin2) {
     pn_vec3 d = pn_sub(x, f->o);
     double s = pn_dot(d, f->ex), t = pn_dot(d, f->ey), h = pn_dot(d, f->m);
     double ds = s - pn_sa_min(pn_sa_max(s, 0.0), f->lx), dt = t - pn_sa_min(pn_sa_max(t, 0.0), f->ly);
     double as = pn_sa_max(fabs(s), fabs(s - f->lx)), at = pn_sa_max(fabs(t), fabs(t - f->ly));
-    return pn_sa_cube_ratio(as * as + at * at + h * h, ds * ds + dt * dt + h * h);
+    *rmax2 = as * as + at * at + h * h, *rmin2 = ds * ds + dt * dt + h * h;
+}
+
+static inline double pn_sa_rect_frame_ratio(const pn_sa_rect_frame *f, pn_vec3 x) {
+    double a, b;
+    pn_sa_rect_frame_r2(f, x, &a, &b);
+    return pn_sa_cube_ratio(a, b);
 }
 
 static inline double pn_sa_parallelogram_jacobian_ratio(pn_vec3 x, pn_vec3 o, pn_vec3 e1, pn_vec3 e2) {
@@ -209,11 +222,16 @@ typedef struct pn_sa_flat_bound {
     double dev, rho;
 } pn_sa_flat_bound;
 
-static inline double pn_sa_flat_jacobian_ratio(const pn_sa_flat_bound *b, pn_vec3 x) {
+static inline void pn_sa_flat_r2(const pn_sa_flat_bound *b, pn_vec3 x, double *rmax2, double *rmin2) {
     double h = fabs(pn_dot(pn_sub(x, b->p), b->m)) - b->dev;
-    if (!(h > 0.0)) return INFINITY;
     double far = pn_length(pn_sub(x, b->c)) + b->rho;
-    return pn_sa_cube_ratio(far * far, h * h);
+    *rmax2 = far * far, *rmin2 = h > 0.0 ? h * h : 0.0;
+}
+
+static inline double pn_sa_flat_jacobian_ratio(const pn_sa_flat_bound *b, pn_vec3 x) {
+    double a, c;
+    pn_sa_flat_r2(b, x, &a, &c);
+    return pn_sa_cube_ratio(a, c);
 }
 
 static inline double pn_sa_triangle_jacobian_ratio(pn_vec3 x, pn_vec3 v0, pn_vec3 v1, pn_vec3 v2) {
