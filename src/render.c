@@ -42,7 +42,7 @@ typedef struct job {
     size_t nprobes;
     size_t nitems, tiles_x;
     atomic_size_t next;
-    atomic_uint_fast64_t eye_rays, shadow_rays, fallbacks;
+    atomic_uint_fast64_t eye_rays, shadow_rays, fallbacks, switched;
     atomic_uint_fast64_t bad_samples, bad_pixels;
     atomic_int_fast64_t first_bad;
     int64_t plant;        /* pixel (probe) that gets a planted NaN sample, or -1 */
@@ -73,6 +73,7 @@ static void job_add_counts(job *jb, const tile_counts *tc) {
     atomic_fetch_add(&jb->eye_rays, tc->eye);
     atomic_fetch_add(&jb->shadow_rays, tc->cnt.rays);
     atomic_fetch_add(&jb->fallbacks, tc->cnt.fallbacks);
+    atomic_fetch_add(&jb->switched, tc->cnt.switched_points);
     if (tc->bad_pixels == 0 && tc->bad_samples == 0) return;
     atomic_fetch_add(&jb->bad_samples, tc->bad_samples);
     atomic_fetch_add(&jb->bad_pixels, tc->bad_pixels);
@@ -272,6 +273,7 @@ static int run(job *jb, int threads, pn_render_stats *st, pn_error *err) {
     st->eye_rays = atomic_load(&jb->eye_rays);
     st->shadow_rays = atomic_load(&jb->shadow_rays);
     st->fallbacks = atomic_load(&jb->fallbacks);
+    st->switched_points = atomic_load(&jb->switched);
     st->non_finite_samples = atomic_load(&jb->bad_samples);
     st->non_finite_pixels = atomic_load(&jb->bad_pixels);
     st->first_non_finite = atomic_load(&jb->first_bad);
@@ -311,6 +313,7 @@ static void job_init(job *jb, const pn_integrator *it, size_t nitems, uint64_t u
     atomic_init(&jb->eye_rays, 0);
     atomic_init(&jb->shadow_rays, 0);
     atomic_init(&jb->fallbacks, 0);
+    atomic_init(&jb->switched, 0);
     atomic_init(&jb->bad_samples, 0);
     atomic_init(&jb->bad_pixels, 0);
     atomic_init(&jb->first_bad, -1);
