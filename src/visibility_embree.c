@@ -111,7 +111,8 @@ static inline float hit_f(struct RTCHitN *h, unsigned N, int k, unsigned i) { re
 /* True when Embree's float hit of lane i on triangle f is certain to pass the double test (not
  * near an edge of our triangle, nor near either end of the segment, nor grazing), so it needs
  * neither the double re-test nor our 192-byte primitive record. Float ray: O = org - delta d,
- * D = d (rounded), delta |d| in [margin, sqrt(3) margin] (fill_packet); hit at t (the filter's tfar) with barycentrics (w, u, v).
+ * D = d (rounded), delta |d| in [margin, sqrt(3) margin] (fill_packet); hit at t (the filter
+ * sees the hit distance in tfar) with barycentrics (w, u, v).
  * With cos = |Ng.D| / |Ng||D| >= 1/8, e = (err_abs + err_rel |D|) / cos bounds (ERR_K) the
  * float error of the hit's distances to the edges (times tri_fast's factors) and of t |D| (times
  * T_FACTOR), against the exact crossing of our segment with our triangle's plane; so:
@@ -119,8 +120,8 @@ static inline float hit_f(struct RTCHitN *h, unsigned N, int k, unsigned i) { re
  *   - t |D| >= T e + 4 margin and (1 - t) |D| >= T e + margin: the crossing parameter s of the
  *     segment satisfies s |d| >= margin and (1 - s) |d| >= margin, so s is in (0, 1) and the
  *     segment ends are >= margin cos >> eps from the plane (intersect.h's end rule).
- * Conservative under FTZ/DAZ: a flushed value only fails a test. Inputs are floats, so the
- * products below are exact in double. */
+ * Conservative under FTZ/DAZ: a flushed value only fails a test. Inputs are floats: the
+ * products below are exact in double, the sums within 2^-52 (the 1 + 2^-30 factor covers it). */
 static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r, struct RTCHitN *h, unsigned N,
                         unsigned i) {
     double alpha = f->alpha;
