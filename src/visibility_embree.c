@@ -24,6 +24,7 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
 #include <embree3/rtcore.h>
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 #include <xmmintrin.h>
 
 #include "intersect.h"
@@ -53,8 +54,21 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
  * bound, a distance) lies inside our double triangle, so the double test would say blocked
  * (tri_fast_of). alpha = INFINITY: never certain. */
 typedef struct tri_fast {
-    float alpha, beta[3];
+    uint16_t alpha, beta[3]; /* bfloat16 (a float's top 16 bits), rounded up: 8 bytes, cache-friendly */
 } tri_fast;
+
+/* bfloat16 >= x (x >= 0 finite, or +inf) and its value. */
+static uint16_t bf16_up(float x) {
+    uint32_t b;
+    memcpy(&b, &x, sizeof b);
+    return (uint16_t)((b >> 16) + ((b & 0xffffu) != 0 && x != INFINITY));
+}
+static inline float bf16_value(uint16_t h) {
+    uint32_t b = (uint32_t)h << 16;
+    float x;
+    memcpy(&x, &b, sizeof x);
+    return x;
+}
 
 /* One Embree geometry: its primIDs map to our primitive indices through ids. */
 typedef struct geom_desc {
@@ -124,7 +138,7 @@ static inline float hit_f(struct RTCHitN *h, unsigned N, int k, unsigned i) { re
  * products below are exact in double, the sums within 2^-52 (the 1 + 2^-30 factor covers it). */
 static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r, struct RTCHitN *h, unsigned N,
                         unsigned i) {
-    double alpha = f->alpha;
+    double alpha = bf16_value(f->alpha);
     if (!(alpha < 1.0)) return false;
     double nx = hit_f(h, N, 0, i), ny = hit_f(h, N, 1, i), nz = hit_f(h, N, 2, i);
     double dx = *ray_f(r, N, 4, i), dy = *ray_f(r, N, 5, i), dz = *ray_f(r, N, 6, i);
@@ -133,7 +147,8 @@ static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r
     double len = sqrt(dd);
     double e = (q->err_abs + q->err_rel * len) * sqrt(nn * dd) / fabs(nd) * (1.0 + 0x1p-30);
     double u = hit_f(h, N, 3, i), v = hit_f(h, N, 4, i);
-    if (!(1.0 - u - v >= alpha + f->beta[0] * e && u >= alpha + f->beta[1] * e && v >= alpha + f->beta[2] * e))
+    if (!(1.0 - u - v >= alpha + bf16_value(f->beta[0]) * e && u >= alpha + bf16_value(f->beta[1]) * e &&
+          v >= alpha + bf16_value(f->beta[2]) * e))
         return false;
     double t = *ray_f(r, N, 8, i), et = T_FACTOR * e;
     return t * len >= et + 4.0 * q->margin && (1.0 - t) * len >= et + q->margin;
@@ -233,7 +248,8 @@ static int polygon_of(const pn_prim *p, pn_vec3 *v) {
  * from v0 (<= lmax; e >= ERR_K 2^-24 lmax / cos). Rounded up: conservative. *lmax_out: the
  * longest edge. */
 static tri_fast tri_fast_of(const pn_vec3 *v, const pn_vec3 n, const float *vf, double *lmax_out) {
-    const tri_fast never = {INFINITY, {INFINITY, INFINITY, INFINITY}};
+    const uint16_t inf = bf16_up(INFINITY);
+    const tri_fast never = {inf, {inf, inf, inf}};
     pn_vec3 f[3];
     double l[3], lmax = 0.0;
     for (int k = 0; k < 3; ++k) f[k] = pn_v3(vf[3 * k], vf[3 * k + 1], vf[3 * k + 2]);
@@ -242,7 +258,7 @@ static tri_fast tri_fast_of(const pn_vec3 *v, const pn_vec3 n, const float *vf, 
     *lmax_out = lmax;
     double G = 32.0 / ERR_K * lmax * lmax / area2;
     if (!(G <= T_FACTOR - 1.0)) return never; /* the same Ng rounding moves t |D| by <= G e */
-    tri_fast r = {0.0f, {0.0f, 0.0f, 0.0f}};
+    tri_fast r = {0, {0, 0, 0}};
     double alpha = 0.0;
     for (int j = 0; j < 3; ++j) {
         pn_vec3 a = v[(j + 1) % 3], inward = pn_normalize(pn_cross(n, pn_sub(v[(j + 2) % 3], a)));
@@ -252,10 +268,10 @@ static tri_fast tri_fast_of(const pn_vec3 *v, const pn_vec3 n, const float *vf, 
         double span = top - low, F = (l[(j + 1) % 3] + l[(j + 2) % 3]) / l[j];
         if (!(span > 0.0) || !(F < 1e6)) return never;
         alpha = fmax(alpha, -low / span);
-        r.beta[j] = round_up((F + G) / span * (1.0 + 0x1p-20));
+        r.beta[j] = bf16_up(round_up((F + G) / span * (1.0 + 0x1p-20)));
     }
     if (!(alpha < 0.25)) return never;
-    r.alpha = round_up(alpha * (1.0 + 0x1p-20) + 0x1p-40);
+    r.alpha = bf16_up(round_up(alpha * (1.0 + 0x1p-20) + 0x1p-40));
     return r;
 }
 
