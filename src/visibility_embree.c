@@ -473,7 +473,10 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
         _mm_setcsr(q.embree_csr);
         for (int k = 0; k < np; ++k) rtcOccluded16(valid[k], e->scene, &q.rtc, &r[k]);
         _mm_setcsr(q.caller_csr);
-        for (int j = 0; j < m; ++j) blocked[base + j] = valid[j / PACKET][j % PACKET] && r[j / PACKET].tfar[j % PACKET] == -INFINITY;
+        for (int k = 0; k < np; ++k) {
+            int s0 = base + k * PACKET, cnt = n - s0 < PACKET ? n - s0 : PACKET;
+            for (int l = 0; l < cnt; ++l) blocked[s0 + l] = (unsigned char)((valid[k][l] != 0) & (r[k].tfar[l] == -INFINITY));
+        }
     }
     _mm_setcsr(q.caller_csr);
 }
