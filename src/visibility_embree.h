@@ -14,13 +14,16 @@
  *   - the float ray starts m before the shading point and ends m past the light sample, so a
  *     blocker in contact with either end (t ~ 1e-11) is still a candidate;
  *   - a filter callback rejects the excluded primitives (self, each segment's target), planes
- *     through an end point, and everything the double test misses. The first 31 non-mesh
+ *     through an end point, and everything the double test misses. A triangle hit that is
+ *     certain (far enough inside our triangle and from both segment ends, in units of a bound
+ *     on Embree's float error; visibility_embree.c's certain_hit) skips the double test: the
+ *     test would pass, so the decision is the same. The first 31 non-mesh
  *     primitives (lights first) have a geometry of their own with a one-bit mask, so a ray
  *     excludes its own self and target by the ray mask, without a callback.
  * What remains: a segment the double test says is blocked but no float candidate is reported
  * for: only rays grazing a primitive (the float hit point's error grows as 1/cos of the angle to
  * the plane) within ~m of its edge, or near a vertex sharper than ~14 degrees. No false
- * positives are possible: every blocked answer passed the double test.
+ * positives are possible: every blocked answer passed the double test (or was certain to).
  * MXCSR: FTZ/DAZ are set for the Embree calls (Embree's recommendation) and the caller's MXCSR is
  * restored around every callback's double test and before returning, so our double arithmetic is
  * bit-identical to the other back-ends'. */
