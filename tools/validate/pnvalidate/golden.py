@@ -20,17 +20,22 @@ RES = "48x48"          # 48 x 48 x 6 float channels = 55 KiB per file
 MAX_BYTES = 100 * 1024
 MC_SEED_OFFSET = 1000  # the mc check's seed: independent streams from the golden's
 
-# name, scene, estimator, pattern, spp, shadow rays: every estimator, every randomised pattern,
-# every light shape (parallelogram, disk, triangle, sphere, mesh), both camera types.
+# name, scene, estimator, pattern, spp, shadow rays[, extra options]: every estimator, every
+# randomised pattern, every light shape (parallelogram, disk, triangle, sphere, mesh), both camera
+# types. The solid-angle goldens pin the solid-angle samplers themselves, so they turn the
+# cost-aware switch to the area kernel off (--solid-angle-switch 1): at the default it sends
+# every shading point of these two scenes to the area kernel, which the area goldens pin.
 SPECS = [
     ("soft_shadow-area-stratified", "soft_shadow", "area", "stratified", 4, 16),
-    ("disk_triangle-solid-angle-independent", "disk_triangle", "solid-angle", "independent", 1, 64),
+    ("disk_triangle-solid-angle-independent", "disk_triangle", "solid-angle", "independent", 1, 64,
+     ("--solid-angle-switch", "1")),
     ("sphere_horizon-mis-sobol", "sphere_horizon", "mis", "sobol", 1, 64),
     ("two_lights-cosine-stratified", "two_lights", "cosine", "stratified", 1, 256),
     ("triangle_square-area-halton", "triangle_square", "area", "halton", 1, 32),
     ("large_light_near-hemisphere-independent", "large_light_near", "hemisphere", "independent", 1, 256),
     ("cornell_box-area-grid", "cornell_box", "area", "grid", 1, 16),
-    ("blinds-solid-angle-independent", "blinds", "solid-angle", "independent", 1, 16),
+    ("blinds-solid-angle-independent", "blinds", "solid-angle", "independent", 1, 16,
+     ("--solid-angle-switch", "1")),
 ]
 
 
@@ -51,10 +56,11 @@ def renderer_digest(source_dir):
 
 
 def render_args(spec, seed=1):
-    name, scene, est, pat, spp, m = spec
+    name, scene, est, pat, spp, m = spec[:6]
+    extra = list(spec[6]) if len(spec) > 6 else []
     return ["scenes/%s.json" % scene, "--spp", str(spp), "--shadow-rays", str(m),
             "--light-sampling", est, "--pattern", pat, "--random-pattern", "--pixel-sampling",
-            "center", "--seed", str(seed), "--resolution", RES, "--threads", "1", "--quiet"]
+            "center", "--seed", str(seed), "--resolution", RES, "--threads", "1", "--quiet"] + extra
 
 
 def render(bindir, source_dir, entry, out, seed=None, env=None):
