@@ -67,9 +67,15 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name in a.scenes.split(","):
             scene = os.path.join(a.scenes_dir, name + ".json")
-            for label, est, r_switch in variants(a.estimators.split(","), sa_switches):
-                runs = [render(a.bin, scene, est, a.resolution, a.rays, a.threads, 1 + r,
-                               os.path.join(tmp, "r.exr"), r_switch) for r in range(a.repeat)]
+            # Interleaved: repeat r renders every variant once before repeat r + 1, so a drift of
+            # the machine's speed (frequency, other load, the VM's steal) hits all variants alike.
+            vs = list(variants(a.estimators.split(","), sa_switches))
+            all_runs = [[] for _ in vs]
+            for r in range(a.repeat):
+                for i, (label, est, r_switch) in enumerate(vs):
+                    all_runs[i].append(render(a.bin, scene, est, a.resolution, a.rays, a.threads, 1 + r,
+                                              os.path.join(tmp, "r.exr"), r_switch))
+            for (label, est, r_switch), runs in zip(vs, all_runs):
                 relvar = statistics.median(r["mean_relative_variance"] for r in runs)
                 wall = statistics.median(r["wall_seconds"] for r in runs)
                 cpu = statistics.median(r["cpu_seconds"] for r in runs)
