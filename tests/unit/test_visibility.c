@@ -37,17 +37,24 @@ static size_t append(char *buf, size_t len, size_t cap, const char *fmt, ...) {
     return len + (size_t)k;
 }
 
+/* The start of both test scenes' JSON: an orthographic camera over a 4 x 4 ground parallelogram,
+ * one grey material, a film of film x film pixels; the shapes list is left open. */
+static size_t scene_head(char *buf, size_t len, size_t cap, int film) {
+    return append(buf, len, cap,
+                 "{\"format\":\"penumbra-scene/1\",\"camera\":{\"type\":\"orthographic\",\"eye\":[0,0,10],"
+                 "\"look_at\":[0,0,0],\"up\":[0,1,0],\"width\":4,\"height\":4},\"film\":{\"width\":%d,\"height\":%d},"
+                 "\"materials\":{\"m\":{\"albedo\":[0.5,0.5,0.5]}},\"shapes\":["
+                 "{\"type\":\"parallelogram\",\"origin\":[-2,-2,0],\"edge1\":[4,0,0],\"edge2\":[0,4,0],\"material\":\"m\"},", film, film);
+}
+
 /* Every primitive type, standalone and in a closed mesh (an octahedron: interior edges), a wall
  * standing on the ground (contact), three kinds of light, and 40 small scattered shapes so that
  * some non-mesh primitives share an Embree geometry (only 31 get their own). */
 static pn_scene test_scene(void) {
     size_t cap = 1 << 16, len = 0;
     char *j = malloc(cap);
+    len = scene_head(j, len, cap, 24);
     len = append(j, len, cap,
-                 "{\"format\":\"penumbra-scene/1\",\"camera\":{\"type\":\"orthographic\",\"eye\":[0,0,10],"
-                 "\"look_at\":[0,0,0],\"up\":[0,1,0],\"width\":4,\"height\":4},\"film\":{\"width\":24,\"height\":24},"
-                 "\"materials\":{\"m\":{\"albedo\":[0.5,0.5,0.5]}},\"shapes\":["
-                 "{\"type\":\"parallelogram\",\"origin\":[-2,-2,0],\"edge1\":[4,0,0],\"edge2\":[0,4,0],\"material\":\"m\"},"
                  "{\"type\":\"parallelogram\",\"origin\":[1,-1.5,0],\"edge1\":[0,1.2,0],\"edge2\":[0,0,0.8],\"material\":\"m\"},"
                  "{\"type\":\"parallelogram\",\"origin\":[-0.6,-0.4,1.0],\"edge1\":[0.5,0.1,0.05],\"edge2\":[-0.1,0.6,0.1],\"material\":\"m\"},"
                  "{\"type\":\"triangle\",\"vertices\":[[0.2,0.3,0.7],[0.9,0.4,0.9],[0.4,1.1,0.8]],\"material\":\"m\"},"
@@ -359,11 +366,8 @@ static pn_scene certain_scene(void) {
     enum { G = 30 };
     size_t cap = 1 << 20, len = 0;
     char *j = malloc(cap);
+    len = scene_head(j, len, cap, 8);
     len = append(j, len, cap,
-                 "{\"format\":\"penumbra-scene/1\",\"camera\":{\"type\":\"orthographic\",\"eye\":[0,0,10],"
-                 "\"look_at\":[0,0,0],\"up\":[0,1,0],\"width\":4,\"height\":4},\"film\":{\"width\":8,\"height\":8},"
-                 "\"materials\":{\"m\":{\"albedo\":[0.5,0.5,0.5]}},\"shapes\":["
-                 "{\"type\":\"parallelogram\",\"origin\":[-2,-2,0],\"edge1\":[4,0,0],\"edge2\":[0,4,0],\"material\":\"m\"},"
                  "{\"type\":\"mesh\",\"material\":\"m\",\"positions\":[");
     /* Triangle soup: each triangle shrunk by 5 % towards its centroid, so that a segment just
      * outside an edge passes through a gap, not through the neighbour. */
