@@ -142,10 +142,6 @@ static inline bool pn_sa_uses_fallback(const pn_sa_light *L) { return L->branch 
 bool pn_sa_switch_to_area(pn_sa_light *L, double max_ratio);
 /* J_max / J_min over the light as bounded above (infinity for a sphere or no solid-angle branch). */
 double pn_sa_jacobian_ratio(const pn_sa_light *L);
-/* The same bound straight from the light's geometry, without preparing it (infinity when x is in
- * the light's plane): the per-shading-point dispatch of integrator_sa.c reads it for every light
- * before it prepares any, so it is inline and has one square root (r^2 ratios throughout);
- * pn_sa_jacobian_ratio of a prepared solid-angle branch is this value. */
 /* Inline min / max of finite values (libm's fmin / fmax are out-of-line calls). */
 static inline double pn_sa_max(double a, double b) { return a > b ? a : b; }
 static inline double pn_sa_min(double a, double b) { return a < b ? a : b; }
@@ -162,6 +158,10 @@ static inline bool pn_sa_cube_within(double rmax2, double rmin2, double R) {
     return q2 * q2 * q2 <= R * R;
 }
 
+/* The same bound straight from the light's geometry, without preparing it (infinity when x is in
+ * the light's plane): the per-shading-point dispatch of integrator_sa.c reads it for every light
+ * before it prepares any, so it is inline and has one square root (r^2 ratios throughout);
+ * pn_sa_jacobian_ratio of a prepared solid-angle branch is this value. */
 static inline double pn_sa_disk_jacobian_ratio(pn_vec3 x, pn_vec3 c, pn_vec3 n, double r) {
     pn_vec3 d = pn_sub(x, c);
     double dn = pn_dot(d, n), h2 = dn * dn / pn_length2(n);
