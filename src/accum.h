@@ -60,6 +60,21 @@ static inline void pn_accum3_merge(pn_accum3 *a, const pn_accum3 *b) {
     a->n += b->n;
 }
 
+/* Adds a call's samples given as shifted sums (n samples, shift k, sums s1 and s2 of the
+ * deviations from k): what pn_accum3_merge of an accumulator holding them gives, bit for bit
+ * (pn_lanes3_merge_into and the area kernel's one-channel path both end here).
+ * Into an empty acc the sums are written directly (what the merge would copy): building a
+ * temporary and copying it reads the freshly stored sums with wide loads that stall on store
+ * forwarding (11 % of the shadow kernel). */
+static inline void pn_accum3_add_sums(pn_accum3 *acc, uint64_t n, const double k[3], const double s1[3],
+                                      const double s2[3]) {
+    if (n == 0) return;
+    pn_accum3 tmp, *dst = acc->n == 0 ? acc : &tmp;
+    dst->n = n;
+    for (int c = 0; c < 3; ++c) dst->k[c] = k[c], dst->s1[c] = s1[c], dst->s2[c] = s2[c];
+    if (dst == &tmp) pn_accum3_merge(acc, &tmp);
+}
+
 /* Shifted sums of one scalar in PN_ACCUM_LANES interleaved lanes, for the vectorised sample
  * loops: sample k of a call always goes to lane k mod PN_ACCUM_LANES, every lane uses the same
  * shift K, and the lanes are summed in a fixed order at the end. So the bits do not depend on
@@ -146,15 +161,9 @@ static inline void pn_lanes3_add(pn_lanes3 *a, double *const y[3], int n, const 
 
 /* Merges the call's samples into acc (shifted sums, accum.h's merge). */
 static inline void pn_lanes3_merge_into(const pn_lanes3 *a, pn_accum3 *acc) {
-    /* Into an empty acc directly (what the merge would copy): a struct copy of the freshly
-     * stored sums reads them with wide loads that stall on store forwarding. */
-    pn_accum3 out, *dst = acc->n == 0 ? acc : &out;
-    dst->n = a->n;
-    for (int c = 0; c < 3; ++c) {
-        dst->k[c] = a->k[c];
-        pn_lanes_total(&a->lanes[c], &dst->s1[c], &dst->s2[c]);
-    }
-    if (dst == &out) pn_accum3_merge(acc, &out);
+    double s1[3], s2[3];
+    for (int c = 0; c < 3; ++c) pn_lanes_total(&a->lanes[c], &s1[c], &s2[c]);
+    pn_accum3_add_sums(acc, a->n, a->k, s1, s2);
 }
 
 static inline double pn_accum3_mean(const pn_accum3 *a, int c) {
@@ -169,10 +178,6 @@ static inline double pn_accum3_variance(const pn_accum3 *a, int c) {
     return v > 0.0 ? v : 0.0;
 }
 
-/* Mean and variance of the mean (variance / n) of all three channels, once per pixel: with the
- * reciprocals of n and n - 1 computed once (two divisions instead of nine: the divisions were
- * the largest item of the per-pixel bookkeeping). Agrees with pn_accum3_mean and
- * pn_accum3_variance / n to a few ulps (not bit for bit). */
 /* pn_accum3_moments with the reciprocals given: inv_n = 1.0 / n and inv_n1 = 1.0 / (n - 1.0)
  * for n = a->n >= 2, computed once by a caller whose pixels all have the same n (the render:
  * a pixel's two scalar divisions were ~2% of a soft-shadow frame). Same bits as
@@ -186,6 +191,10 @@ static inline void pn_accum3_moments_inv(const pn_accum3 *a, double inv_n, doubl
     }
 }
 
+/* Mean and variance of the mean (variance / n) of all three channels, once per pixel: with the
+ * reciprocals of n and n - 1 computed once (two divisions instead of nine: the divisions were
+ * the largest item of the per-pixel bookkeeping). Agrees with pn_accum3_mean and
+ * pn_accum3_variance / n to a few ulps (not bit for bit). */
 static inline void pn_accum3_moments(const pn_accum3 *a, double mean[3], double var_of_mean[3]) {
     if (a->n < 2) {
         for (int c = 0; c < 3; ++c) mean[c] = pn_accum3_mean(a, c), var_of_mean[c] = 0.0;

@@ -166,16 +166,13 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
         pn_lanes3_add(&lanes, (double *const[3]){f[0], f[1], f[2]}, nb, scale);
     }
     if (scalar) {
-        /* Into an empty acc directly, as in pn_lanes3_merge_into (store forwarding). */
-        pn_accum3 out, *dst = acc->n == 0 ? acc : &out;
-        double s1, s2;
+        double s1, s2, k3[3], s13[3], s23[3];
         pn_lanes_total(&scalar_lanes, &s1, &s2);
-        dst->n = (uint64_t)pattern->count;
         for (int c = 0; c < 3; ++c) {
             double a = ls->info[0].light->radiance[c] * scale[c];
-            dst->k[c] = a * scalar_k, dst->s1[c] = a * s1, dst->s2[c] = a * a * s2;
+            k3[c] = a * scalar_k, s13[c] = a * s1, s23[c] = a * a * s2;
         }
-        if (dst == &out) pn_accum3_merge(acc, &out);
+        pn_accum3_add_sums(acc, (uint64_t)pattern->count, k3, s13, s23);
     } else {
         pn_lanes3_merge_into(&lanes, acc);
     }
