@@ -15,6 +15,7 @@
 #include "cli.h"
 #include "progress.h"
 #include "rng.h"
+#include "simd.h"
 
 #define TILE PN_RENDER_TILE
 #define PROBE_BLOCK PN_RENDER_PROBE_BLOCK
@@ -93,92 +94,69 @@ static inline uint64_t stream_key(uint64_t ph, int eye, int purpose) {
     return pn_rng_key_c(ph, ((uint64_t)eye << 2) | (uint64_t)purpose);
 }
 
-/* Samples of eye ray `e` at a shading point: the shadow pattern and light-choice stream. */
-static void shade(const job *jb, uint64_t ph, int e, pn_vec3 x, pn_vec3 n, int32_t self, const double scale[3],
+/* The keys of one eye ray's shadow pattern and light-choice streams. */
+typedef struct shade_keys {
+    uint64_t shadow, select;
+} shade_keys;
+
+static inline shade_keys eye_keys(uint64_t ph, int e) {
+    return (shade_keys){stream_key(ph, e, PN_STREAM_SHADOW), stream_key(ph, e, PN_STREAM_SELECT)};
+}
+
+/* Samples of one eye ray at a shading point: the shadow pattern and light-choice streams. */
+static void shade(const job *jb, shade_keys key, pn_vec3 x, pn_vec3 n, int32_t self, const double scale[3],
                   pn_accum3 *acc, pn_sample_counts *cnt) {
     const pn_integrator *it = jb->it;
     pn_pattern_gen g = jb->shadow_pat;
-    pn_pattern_rekey(&g, stream_key(ph, e, PN_STREAM_SHADOW), !it->s.fixed_pattern);
-    pn_integrator_sample(it, x, n, self, &g, stream_key(ph, e, PN_STREAM_SELECT), scale, acc, cnt);
+    pn_pattern_rekey(&g, key.shadow, !it->s.fixed_pattern);
+    pn_integrator_sample(it, x, n, self, &g, key.select, scale, acc, cnt);
 }
 
-/* The shadow samples of eye ray e of pixel (i, j) through film position (px, py), into *eye. */
-static void trace_eye(job *jb, uint64_t pixel, uint64_t ph, int e, double px, double py, pn_accum3 *eye,
-                      tile_counts *tc) {
+/* Where an eye ray lands: a value every shadow sample equals (nothing hit, or a light seen
+ * directly), or a shading point with its scale rho / pi. */
+typedef struct eye_hit {
+    bool shading;
+    pn_vec3 p, n;  /* shading point and the normal of the side the camera sees */
+    int32_t prim;
+    double v[3];   /* the value, or the scale */
+} eye_hit;
+
+static void eye_find(job *jb, double px, double py, eye_hit *eh, tile_counts *tc) {
     const pn_integrator *it = jb->it;
-    const pn_render_settings *s = &it->s;
     const pn_scene *scene = it->scene;
     pn_vec3 org, dir;
     pn_camera_ray(&jb->cam, px, py, &org, &dir);
     ++tc->eye;
-    pn_accum3_reset(eye);
     pn_hit h;
-    double value[3] = {0.0, 0.0, 0.0};
-    if (!pn_world_intersect(it->world, org, dir, 0.0, INFINITY, -1, true, &h)) {
-        pn_accum3_add_constant(eye, value, (uint64_t)s->shadow_rays);
-    } else {
-        const pn_prim *p = &pn_world_prims(it->world)[h.prim];
-        double cos_v = -pn_dot(h.n, dir);
-        if (p->light >= 0) {
-            /* Lights have no albedo: the camera sees their emission, or black from behind. */
-            const pn_light *l = &scene->lights[p->light];
-            double f = pn_light_emission_factor(l, p->type == PN_PRIM_SPHERE, cos_v);
-            for (int c = 0; c < 3; ++c) value[c] = l->radiance[c] * f;
-            pn_accum3_add_constant(eye, value, (uint64_t)s->shadow_rays);
-        } else {
-            const double *rho = scene->materials[scene->shapes[p->shape].material].albedo;
-            double scale[3] = {rho[0] * PN_INV_PI, rho[1] * PN_INV_PI, rho[2] * PN_INV_PI};
-            pn_vec3 n = cos_v >= 0.0 ? h.n : pn_neg(h.n); /* the side the camera sees */
-            shade(jb, ph, e, h.p, n, h.prim, scale, eye, &tc->cnt);
-        }
+    eh->shading = false;
+    eh->v[0] = eh->v[1] = eh->v[2] = 0.0;
+    if (!pn_world_intersect(it->world, org, dir, 0.0, INFINITY, -1, true, &h)) return;
+    const pn_prim *p = &pn_world_prims(it->world)[h.prim];
+    double cos_v = -pn_dot(h.n, dir);
+    if (p->light >= 0) {
+        /* Lights have no albedo: the camera sees their emission, or black from behind. */
+        const pn_light *l = &scene->lights[p->light];
+        double f = pn_light_emission_factor(l, p->type == PN_PRIM_SPHERE, cos_v);
+        for (int c = 0; c < 3; ++c) eh->v[c] = l->radiance[c] * f;
+        return;
     }
+    const double *rho = scene->materials[scene->shapes[p->shape].material].albedo;
+    for (int c = 0; c < 3; ++c) eh->v[c] = rho[c] * PN_INV_PI;
+    eh->shading = true;
+    eh->p = h.p, eh->n = cos_v >= 0.0 ? h.n : pn_neg(h.n), eh->prim = h.prim;
+}
+
+/* The shadow samples of eye ray e of pixel `pixel` that landed at *eh, into *eye. */
+static void eye_samples(job *jb, uint64_t pixel, int e, shade_keys key, const eye_hit *eh, pn_accum3 *eye,
+                        tile_counts *tc) {
+    pn_accum3_reset(eye);
+    if (eh->shading) shade(jb, key, eh->p, eh->n, eh->prim, eh->v, eye, &tc->cnt);
+    else pn_accum3_add_constant(eye, eh->v, (uint64_t)jb->it->s.shadow_rays);
     if (jb->plant == (int64_t)pixel && e == 0) pn_accum3_add(eye, (const double[3]){NAN, 0.0, 0.0});
 }
 
-static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
-    const pn_render_settings *s = &jb->it->s;
-    uint64_t pixel = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i;
-    uint64_t ph = pixel_hash(jb, pixel);
-    bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
-    pn_pattern_gen eg = jb->eye_pat;
-    if (jittered) pn_pattern_rekey(&eg, stream_key(ph, 0, PN_STREAM_EYE), !s->fixed_pattern);
-    double mean[3], var[3];
-    if (s->spp == 1) {
-        /* The common case (make bench): one eye ray, whose accumulator is both the pooled sums and
-         * the pixel's estimate (what the general path's one-sample replica and pooled merge
-         * give, up to the rounding of pn_accum3_moments). */
-        double px = i + 0.5, py = j + 0.5;
-        if (jittered) {
-            pn_vec2 u = pn_pattern_point(&eg, 0);
-            px = i + u.x, py = j + u.y;
-        }
-        pn_accum3 eye;
-        trace_eye(jb, pixel, ph, 0, px, py, &eye, tc);
-        if (eye.n == jb->pixel_n && jb->pixel_n >= 2) pn_accum3_moments_inv(&eye, jb->inv_n, jb->inv_n1, mean, var);
-        else pn_accum3_moments(&eye, mean, var);
-        if (!finite3(mean)) ++tc->bad_samples;
-    } else {
-        pn_accum3 pooled, replicas;
-        pn_accum3_reset(&pooled);
-        pn_accum3_reset(&replicas);
-        for (int e = 0; e < s->spp; ++e) {
-            double px = i + 0.5, py = j + 0.5;
-            if (jittered) {
-                pn_vec2 u = pn_pattern_point(&eg, e);
-                px = i + u.x, py = j + u.y;
-            }
-            pn_accum3 eye;
-            trace_eye(jb, pixel, ph, e, px, py, &eye, tc);
-            double y[3] = {pn_accum3_mean(&eye, 0), pn_accum3_mean(&eye, 1), pn_accum3_mean(&eye, 2)};
-            if (!finite3(y)) ++tc->bad_samples;
-            pn_accum3_add(&replicas, y);
-            /* Centre sampling: every eye ray estimates at the same point, so all samples pool. */
-            if (!jittered) pn_accum3_merge(&pooled, &eye);
-        }
-        double unused[3];
-        pn_accum3_moments(&replicas, mean, var);
-        if (!jittered) pn_accum3_moments(&pooled, unused, var);
-    }
+/* The pixel's estimate into the image planes: value and variance as floats, non-finite counted. */
+static inline void put_pixel(job *jb, uint64_t pixel, const double mean[3], const double var[3], tile_counts *tc) {
     float *rgb = jb->img->rgb + 3 * (size_t)pixel, *vo = jb->img->var + 3 * (size_t)pixel;
     bool finite = true;
     for (int c = 0; c < 3; ++c) {
@@ -192,12 +170,103 @@ static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
     assert(finite || jb->plant >= 0);
 }
 
+/* The pixel hashes and shadow-stream keys of pixels p0 .. p0+n-1 (n <= TILE), in one loop that
+ * vectorises (64-bit multiplies of the mixer: AVX-512's vpmullq), instead of three dependent
+ * mixer chains at the head of each pixel. */
+PN_VECTOR_CLONES static void row_keys(const job *jb, uint64_t p0, int n, uint64_t *ph, uint64_t *shadow,
+                                      uint64_t *select) {
+    const uint64_t seed = jb->seed_hash;
+    const bool fixed = jb->it->s.fixed_pattern;
+    for (int k = 0; k < n; ++k) {
+        uint64_t h = pn_rng_key_b(seed, fixed ? PN_FIXED_PIXEL : p0 + (uint64_t)k);
+        ph[k] = h;
+        shadow[k] = stream_key(h, 0, PN_STREAM_SHADOW);
+        select[k] = stream_key(h, 0, PN_STREAM_SELECT);
+    }
+}
+
+/* One tile row (pixels i0 .. i1-1 of row j) with one eye ray per pixel (spp 1), stage by stage
+ * over the row: keys, eye rays, shadow samples, then moments and image writes. Each stage's
+ * pixels are independent, so the core overlaps them; one pixel at a time, each pixel's scalar
+ * head (keys, eye ray) and tail (moments waiting on the last lane sums, stores) were one long
+ * dependency chain between shadow-sample loops. The same operations per pixel as the general
+ * path of render_pixel (the same bits: test_throughput, golden_exact). */
+static void render_row_spp1(job *jb, int i0, int i1, int j, tile_counts *tc) {
+    const pn_render_settings *s = &jb->it->s;
+    const int n = i1 - i0;
+    const uint64_t p0 = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i0;
+    uint64_t ph[TILE], shadow[TILE], select[TILE];
+    eye_hit eh[TILE];
+    pn_accum3 acc[TILE];
+    row_keys(jb, p0, n, ph, shadow, select);
+    bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
+    for (int k = 0; k < n; ++k) {
+        double px = i0 + k + 0.5, py = j + 0.5;
+        if (jittered) {
+            pn_pattern_gen eg = jb->eye_pat;
+            pn_pattern_rekey(&eg, stream_key(ph[k], 0, PN_STREAM_EYE), !s->fixed_pattern);
+            pn_vec2 u = pn_pattern_point(&eg, 0);
+            px = i0 + k + u.x, py = j + u.y;
+        }
+        eye_find(jb, px, py, &eh[k], tc);
+    }
+    for (int k = 0; k < n; ++k)
+        eye_samples(jb, p0 + (uint64_t)k, 0, (shade_keys){shadow[k], select[k]}, &eh[k], &acc[k], tc);
+    for (int k = 0; k < n; ++k) {
+        /* The one eye ray's accumulator is both the pooled sums and the pixel's estimate (what
+         * the general path's one-sample replica and pooled merge give, up to the rounding of
+         * pn_accum3_moments). */
+        double mean[3], var[3];
+        if (acc[k].n == jb->pixel_n && jb->pixel_n >= 2) pn_accum3_moments_inv(&acc[k], jb->inv_n, jb->inv_n1, mean, var);
+        else pn_accum3_moments(&acc[k], mean, var);
+        if (!finite3(mean)) ++tc->bad_samples;
+        put_pixel(jb, p0 + (uint64_t)k, mean, var, tc);
+    }
+}
+
+/* A pixel with spp >= 2 eye rays. */
+static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
+    const pn_render_settings *s = &jb->it->s;
+    uint64_t pixel = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i;
+    uint64_t ph = pixel_hash(jb, pixel);
+    bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
+    pn_pattern_gen eg = jb->eye_pat;
+    if (jittered) pn_pattern_rekey(&eg, stream_key(ph, 0, PN_STREAM_EYE), !s->fixed_pattern);
+    double mean[3], var[3];
+    pn_accum3 pooled, replicas;
+    pn_accum3_reset(&pooled);
+    pn_accum3_reset(&replicas);
+    for (int e = 0; e < s->spp; ++e) {
+        double px = i + 0.5, py = j + 0.5;
+        if (jittered) {
+            pn_vec2 u = pn_pattern_point(&eg, e);
+            px = i + u.x, py = j + u.y;
+        }
+        pn_accum3 eye;
+        eye_hit eh;
+        eye_find(jb, px, py, &eh, tc);
+        eye_samples(jb, pixel, e, eye_keys(ph, e), &eh, &eye, tc);
+        double y[3] = {pn_accum3_mean(&eye, 0), pn_accum3_mean(&eye, 1), pn_accum3_mean(&eye, 2)};
+        if (!finite3(y)) ++tc->bad_samples;
+        pn_accum3_add(&replicas, y);
+        /* Centre sampling: every eye ray estimates at the same point, so all samples pool. */
+        if (!jittered) pn_accum3_merge(&pooled, &eye);
+    }
+    double unused[3];
+    pn_accum3_moments(&replicas, mean, var);
+    if (!jittered) pn_accum3_moments(&pooled, unused, var);
+    put_pixel(jb, pixel, mean, var, tc);
+}
+
 static void run_tile(job *jb, size_t t, tile_counts *tc) {
     int tx = (int)(t % jb->tiles_x), ty = (int)(t / jb->tiles_x);
     int x1 = (tx + 1) * TILE < jb->cam.width ? (tx + 1) * TILE : jb->cam.width;
     int y1 = (ty + 1) * TILE < jb->cam.height ? (ty + 1) * TILE : jb->cam.height;
-    for (int j = ty * TILE; j < y1; ++j)
-        for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, tc);
+    for (int j = ty * TILE; j < y1; ++j) {
+        if (jb->it->s.spp == 1) render_row_spp1(jb, tx * TILE, x1, j, tc);
+        else
+            for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, tc);
+    }
     jb->done[t] = 1;
     pn_progress_add(&jb->progress, (uint64_t)(x1 - tx * TILE) * (uint64_t)(y1 - ty * TILE));
 }
@@ -211,7 +280,7 @@ static void run_probe_block(job *jb, size_t b, tile_counts *tc) {
         pn_accum3 acc;
         pn_accum3_reset(&acc);
         uint64_t ph = pixel_hash(jb, i);
-        for (int e = 0; e < s->spp; ++e) shade(jb, ph, e, jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &tc->cnt);
+        for (int e = 0; e < s->spp; ++e) shade(jb, eye_keys(ph, e), jb->probes[i].p, jb->probes[i].n, -1, one, &acc, &tc->cnt);
         if (jb->plant == (int64_t)i) pn_accum3_add(&acc, (const double[3]){NAN, 0.0, 0.0});
         for (int c = 0; c < 3; ++c) {
             jb->E[i][c] = pn_accum3_mean(&acc, c);
