@@ -13,11 +13,14 @@
 #include "bvh.h"
 #include "camera.h"
 #include "cli.h"
+#include "eye_rows.h"
+#include "intersect.h"
 #include "progress.h"
 #include "rng.h"
 #include "simd.h"
 
 #define TILE PN_RENDER_TILE
+_Static_assert(PN_RENDER_TILE <= PN_EYE_ROW_MAX, "a tile row is one eye_rows call");
 #define PROBE_BLOCK PN_RENDER_PROBE_BLOCK
 
 /* Set by pn_render_request_stop (from a signal handler): lock-free, hence async-signal-safe. */
@@ -121,18 +124,15 @@ typedef struct eye_hit {
     double v[3];   /* the value, or the scale */
 } eye_hit;
 
-static void eye_find(job *jb, double px, double py, eye_hit *eh, tile_counts *tc) {
+/* Classifies an eye ray's first hit (NULL: none). */
+static void eye_land(const job *jb, pn_vec3 dir, const pn_hit *h, eye_hit *eh) {
     const pn_integrator *it = jb->it;
     const pn_scene *scene = it->scene;
-    pn_vec3 org, dir;
-    pn_camera_ray(&jb->cam, px, py, &org, &dir);
-    ++tc->eye;
-    pn_hit h;
     eh->shading = false;
     eh->v[0] = eh->v[1] = eh->v[2] = 0.0;
-    if (!pn_world_intersect(it->world, org, dir, 0.0, INFINITY, -1, true, &h)) return;
-    const pn_prim *p = &pn_world_prims(it->world)[h.prim];
-    double cos_v = -pn_dot(h.n, dir);
+    if (!h) return;
+    const pn_prim *p = &pn_world_prims(it->world)[h->prim];
+    double cos_v = -pn_dot(h->n, dir);
     if (p->light >= 0) {
         /* Lights have no albedo: the camera sees their emission, or black from behind. */
         const pn_light *l = &scene->lights[p->light];
@@ -143,7 +143,47 @@ static void eye_find(job *jb, double px, double py, eye_hit *eh, tile_counts *tc
     const double *rho = scene->materials[scene->shapes[p->shape].material].albedo;
     for (int c = 0; c < 3; ++c) eh->v[c] = rho[c] * PN_INV_PI;
     eh->shading = true;
-    eh->p = h.p, eh->n = cos_v >= 0.0 ? h.n : pn_neg(h.n), eh->prim = h.prim;
+    eh->p = h->p, eh->n = cos_v >= 0.0 ? h->n : pn_neg(h->n), eh->prim = h->prim;
+}
+
+static void eye_find(job *jb, double px, double py, eye_hit *eh, tile_counts *tc) {
+    pn_vec3 org, dir;
+    pn_camera_ray(&jb->cam, px, py, &org, &dir);
+    ++tc->eye;
+    pn_hit h;
+    bool hit = pn_world_intersect(jb->it->world, org, dir, 0.0, INFINITY, -1, true, &h);
+    eye_land(jb, dir, hit ? &h : NULL, eh);
+}
+
+/* The eye rays through film positions (px[k], py[k]), k < n <= TILE, a row at once where the
+ * world allows (eye_rows.h: the same hits as eye_find's pn_world_intersect). */
+static void eye_find_row(job *jb, int n, const double *px, const double *py, eye_hit *eh, tile_counts *tc) {
+    double ox[TILE], oy[TILE], oz[TILE], dx[TILE], dy[TILE], dz[TILE], t[TILE];
+    int32_t prim[TILE];
+    for (int k = 0; k < n; ++k) {
+        pn_vec3 org, dir;
+        pn_camera_ray(&jb->cam, px[k], py[k], &org, &dir);
+        ox[k] = org.x, oy[k] = org.y, oz[k] = org.z, dx[k] = dir.x, dy[k] = dir.y, dz[k] = dir.z;
+    }
+    tc->eye += (uint64_t)n;
+    const pn_world *w = jb->it->world;
+    bool row = pn_eye_row_intersect(w, n, ox, oy, oz, dx, dy, dz, t, prim);
+    for (int k = 0; k < n; ++k) {
+        pn_vec3 org = pn_v3(ox[k], oy[k], oz[k]), dir = pn_v3(dx[k], dy[k], dz[k]);
+        pn_hit h;
+        bool hit;
+        if (row) {
+            /* The hit record as pn_world_intersect fills it from (t, primitive). */
+            hit = prim[k] >= 0;
+            if (hit) {
+                h.t = t[k], h.prim = prim[k], h.p = pn_madd(org, dir, t[k]);
+                h.n = pn_prim_normal(&pn_world_prims(w)[prim[k]], h.p);
+            }
+        } else {
+            hit = pn_world_intersect(w, org, dir, 0.0, INFINITY, -1, true, &h);
+        }
+        eye_land(jb, dir, hit ? &h : NULL, &eh[k]);
+    }
 }
 
 /* The shadow samples of eye ray e of pixel `pixel` that landed at *eh, into *eye. */
@@ -200,16 +240,17 @@ static void render_row_spp1(job *jb, int i0, int i1, int j, tile_counts *tc) {
     pn_accum3 acc[TILE];
     row_keys(jb, p0, n, ph, shadow, select);
     bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
+    double px[TILE], py[TILE];
     for (int k = 0; k < n; ++k) {
-        double px = i0 + k + 0.5, py = j + 0.5;
+        px[k] = i0 + k + 0.5, py[k] = j + 0.5;
         if (jittered) {
             pn_pattern_gen eg = jb->eye_pat;
             pn_pattern_rekey(&eg, stream_key(ph[k], 0, PN_STREAM_EYE), !s->fixed_pattern);
             pn_vec2 u = pn_pattern_point(&eg, 0);
-            px = i0 + k + u.x, py = j + u.y;
+            px[k] = i0 + k + u.x, py[k] = j + u.y;
         }
-        eye_find(jb, px, py, &eh[k], tc);
     }
+    eye_find_row(jb, n, px, py, eh, tc);
     for (int k = 0; k < n; ++k)
         eye_samples(jb, p0 + (uint64_t)k, 0, (shade_keys){shadow[k], select[k]}, &eh[k], &acc[k], tc);
     for (int k = 0; k < n; ++k) {

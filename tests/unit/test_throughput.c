@@ -1,7 +1,8 @@
 /* test_throughput.c - the batched shadow-sample kernel (integrator_area.c, shadow_block.c,
- * accum.h): the output does not depend on the block size, the fan test decides like the exact
- * segment test, the interleaved lanes give the same sums however the samples are cut, and the
- * pattern points made from the two halves of one mixer output are exact and uniform.
+ * accum.h, eye_rows.c): the output does not depend on the block size, the fan test decides like
+ * the exact segment test, a row of eye rays hits what each ray hits alone, the interleaved lanes
+ * give the same sums however the samples are cut, and the pattern points made from the two
+ * halves of one mixer output are exact and uniform.
  *
  * This file is built twice (tests/cmake/throughput.cmake): test_throughput with the library's
  * kernels (PN_BLOCK 64), and test_throughput_b24, whose own copies of integrator_area.c and
@@ -20,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "eye_rows.h"
 #include "pattern.h"
 #include "render.h"
 #include "rng.h"
@@ -240,6 +242,84 @@ static void test_fan_matches_exact(void **st) {
     pn_scene_free(&s);
 }
 
+/* pn_eye_row_intersect (eye_rows.h) against pn_world_intersect, ray by ray, bit for bit: rows
+ * of rays from random origins aimed at random points of random primitives (all four kinds,
+ * one of them not visible to the camera), a quarter of them exactly at an edge, a corner or a
+ * disk's rim, where the inclusive edge tests decide; origins on a primitive's plane, and hits
+ * on the line where a standing parallelogram meets the ground, make the two eps rules decide. The check has power only if both answers
+ * occur: at least 10 % of the rays must hit and 10 % miss, and every primitive must be hit. */
+static void test_eye_rows_match(void **st) {
+    (void)st;
+    char json[8192];
+    snprintf(json, sizeof json, head,
+             ",{\"type\":\"triangle\",\"vertices\":[[-0.6,-0.4,1.2],[0.1,-0.5,1.1],[-0.2,0.3,1.3]],\"material\":\"g\"}"
+             ",{\"type\":\"disk\",\"center\":[0.4,0.3,0.9],\"normal\":[0.2,0.1,1],\"radius\":0.3,\"material\":\"g\"}"
+             ",{\"type\":\"sphere\",\"center\":[-0.5,0.6,0.7],\"radius\":0.25,\"material\":\"g\"}"
+             ",{\"type\":\"parallelogram\",\"origin\":[0.5,-0.9,0.5],\"edge1\":[0.3,0.1,0.2],\"edge2\":[-0.1,0.4,0.3],"
+             "\"material\":\"g\",\"visible_to_camera\":false}"
+             ",{\"type\":\"parallelogram\",\"origin\":[1,-1.5,0],\"edge1\":[0.6,0,0],\"edge2\":[0,0,0.6],\"material\":\"g\"}",
+             square_light);
+    pn_scene s;
+    pn_error err = {0};
+    assert_int_equal(pn_scene_load_string(json, "test_eye_rows", &s, &err), 0);
+    pn_world *w;
+    assert_int_equal(pn_world_build_ex(&s, PN_VIS_BRUTE_FORCE, &w, &err), 0);
+    const pn_prim *prims = pn_world_prims(w);
+    int np = (int)pn_world_prim_count(w);
+    pn_rng r = pn_rng_make(pn_rng_key(41, 2, 3));
+    long hits = 0, total = 0, differ = 0, hit_by[16] = {0};
+    for (int row = 0; row < 4000; ++row) {
+        int n = 1 + row % PN_EYE_ROW_MAX;
+        double o[3][PN_EYE_ROW_MAX], d[3][PN_EYE_ROW_MAX], t[PN_EYE_ROW_MAX];
+        int32_t prim[PN_EYE_ROW_MAX];
+        for (int k = 0; k < n; ++k) {
+            const pn_prim *p = &prims[(int)(pn_rng_next(&r) * np)];
+            double a = pn_rng_next(&r), b = pn_rng_next(&r);
+            int edge = (int)(pn_rng_next(&r) * 8); /* 0-1: a at 0 or 1; 2: b at 1 - a (triangle hypotenuse) */
+            if (edge < 2) a = edge;
+            else if (edge == 2) b = 1.0 - a;
+            pn_vec3 target;
+            if (edge == 3) {
+                /* On the line where the standing parallelogram meets the ground (primitive 0, tested
+                 * first): the standing one's plane passes through the ground's hit, which its
+                 * far-end eps rule (tmax = the best so far) must reject. */
+                target = pn_v3(1.0 + 0.6 * b, -1.5, 0.0);
+            } else if (p->type == PN_PRIM_DISK || p->type == PN_PRIM_SPHERE) {
+                double phi = 2.0 * PN_PI * a, rad = edge < 3 ? p->r : p->r * b;
+                pn_vec3 e1 = pn_normalize(pn_cross(p->n.x != 0.0 || p->n.y != 0.0 ? pn_v3(0, 0, 1) : pn_v3(1, 0, 0), p->n));
+                if (p->type == PN_PRIM_SPHERE) e1 = pn_v3(1, 0, 0);
+                pn_vec3 e2 = p->type == PN_PRIM_SPHERE ? pn_v3(0, 1, 0) : pn_cross(p->n, e1);
+                target = pn_add(p->p, pn_add(pn_scale(e1, rad * cos(phi)), pn_scale(e2, rad * sin(phi))));
+            } else {
+                target = pn_add(p->p, pn_add(pn_scale(p->a, a), pn_scale(p->b, b)));
+            }
+            pn_vec3 org = pn_v3(-3.0 + 6.0 * pn_rng_next(&r), -3.0 + 6.0 * pn_rng_next(&r), 0.2 + 4.0 * pn_rng_next(&r));
+            if (row % 17 == 0) org = target; /* starting on a primitive: the eps rule */
+            pn_vec3 dir = pn_sub(target, org);
+            if (row % 17 == 0 || pn_length2(dir) == 0.0) dir = pn_v3(pn_rng_next(&r) - 0.5, pn_rng_next(&r) - 0.5, -0.01);
+            dir = pn_normalize(dir);
+            o[0][k] = org.x, o[1][k] = org.y, o[2][k] = org.z, d[0][k] = dir.x, d[1][k] = dir.y, d[2][k] = dir.z;
+        }
+        assert_true(pn_eye_row_intersect(w, n, o[0], o[1], o[2], d[0], d[1], d[2], t, prim));
+        for (int k = 0; k < n; ++k) {
+            pn_hit h;
+            bool hit = pn_world_intersect(w, pn_v3(o[0][k], o[1][k], o[2][k]), pn_v3(d[0][k], d[1][k], d[2][k]), 0.0,
+                                          INFINITY, -1, true, &h);
+            bool same = hit ? prim[k] == h.prim && memcmp(&t[k], &h.t, sizeof h.t) == 0 : prim[k] == -1 && t[k] == INFINITY;
+            differ += !same;
+            hits += hit;
+            if (hit) ++hit_by[h.prim];
+            ++total;
+        }
+    }
+    if (differ) fail_msg("row and ray-by-ray first hits differ on %ld of %ld rays", differ, total);
+    assert_true(hits > total / 10 && hits < total - total / 10);
+    for (int i = 0; i < np; ++i)
+        if (prims[i].visible_to_camera && hit_by[i] == 0) fail_msg("primitive %d never hit", i);
+    pn_world_free(w);
+    pn_scene_free(&s);
+}
+
 /* Lanes: the same bits however the samples are split into calls (multiples of the lane count),
  * and the right mean and variance (two-pass reference, relative 1e-12). */
 static void test_lanes(void **st) {
@@ -373,6 +453,7 @@ int main(void) {
         cmocka_unit_test(test_accum_shortcuts),
         cmocka_unit_test(test_pattern_halves),
         cmocka_unit_test(test_fan_matches_exact),
+        cmocka_unit_test(test_eye_rows_match),
         cmocka_unit_test(test_block_size_independent),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
