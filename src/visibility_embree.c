@@ -79,7 +79,9 @@ typedef struct geom_desc {
 
 struct pn_embree {
     RTCDevice dev;
-    RTCScene scene;
+    RTCScene scene;  /* the primitives that share mask bit 31 (every mesh triangle among them) */
+    RTCScene small;  /* those with a mask bit of their own, or NULL when there are none */
+    unsigned small_bits; /* the union of small's mask bits */
     const pn_prim *prims;
     double margin;
     double lmax;     /* longest edge of a fattened float triangle */
@@ -318,7 +320,7 @@ static void add_geometry(pn_embree *e, enum RTCGeometryType type, const int32_t 
     rtcSetGeometryUserData(geo, gd);
     rtcSetGeometryMask(geo, mask);
     rtcCommitGeometry(geo);
-    rtcAttachGeometry(e->scene, geo);
+    rtcAttachGeometry(mask == SHARED_BIT ? e->scene : e->small, geo);
     rtcReleaseGeometry(geo);
 }
 
@@ -349,13 +351,19 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
     e->masks = rtcGetDeviceProperty(e->dev, RTC_DEVICE_PROPERTY_RAY_MASK_SUPPORTED) != 0;
     e->scene = rtcNewScene(e->dev);
     /* Own geometries (with a mask bit) for the first non-mesh primitives, lights first: they are
-     * the ends of most segments. */
+     * the ends of most segments. They form a scene of their own, so that a packet whose masks
+     * exclude all of them (a ground point's rays to the only light) does not traverse them: in
+     * one scene every ray met its target light's quad and had it rejected by the mask only after
+     * the intersection test (callgrind, bench_heavy 128x128: 8 % of the Embree time). */
     size_t used = 0;
+    for (size_t i = 0; i < n && !e->small; ++i)
+        if (prims[i].tri < 0) e->small = rtcNewScene(e->dev);
     for (int pass = 0; pass < 2; ++pass)
         for (size_t i = 0; i < n && used < MASKED_MAX; ++i) {
             const pn_prim *p = &prims[i];
             if (p->tri >= 0 || (pass == 0 ? p->light < 0 : p->light >= 0)) continue;
             e->bit[i] = 1u << used;
+            e->small_bits |= e->bit[i];
             e->ids[used] = (int32_t)i;
             add_geometry(e, rtc_type(p->type), &e->ids[used], 1, e->bit[i]);
             ++used;
@@ -369,6 +377,7 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
         add_geometry(e, type, &e->ids[begin], used - begin, SHARED_BIT);
     }
     rtcCommitScene(e->scene);
+    if (e->small) rtcCommitScene(e->small);
     enum RTCError code = rtcGetDeviceError(e->dev);
     if (code != RTC_ERROR_NONE) {
         pn_embree_free(e);
@@ -382,6 +391,7 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
 void pn_embree_free(pn_embree *e) {
     if (!e) return;
     if (e->scene) rtcReleaseScene(e->scene);
+    if (e->small) rtcReleaseScene(e->small);
     if (e->dev) rtcReleaseDevice(e->dev);
     free(e->bit);
     free(e->ids);
@@ -471,7 +481,18 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
             q.check_ends |= unmasked != 0;
         }
         _mm_setcsr(q.embree_csr);
-        for (int k = 0; k < np; ++k) rtcOccluded16(valid[k], e->scene, &q.rtc, &r[k]);
+        for (int k = 0; k < np; ++k) {
+            rtcOccluded16(valid[k], e->scene, &q.rtc, &r[k]);
+            if (!e->small) continue;
+            /* the small scene for the lanes still unblocked whose masks let some of it through */
+            _Alignas(64) int rest[PACKET];
+            int any = 0;
+            for (int l = 0; l < PACKET; ++l) {
+                rest[l] = valid[k][l] & -(r[k].tfar[l] != -INFINITY) & -((r[k].mask[l] & e->small_bits) != 0 || !e->masks);
+                any |= rest[l];
+            }
+            if (any) rtcOccluded16(rest, e->small, &q.rtc, &r[k]);
+        }
         _mm_setcsr(q.caller_csr);
         for (int k = 0; k < np; ++k) {
             int s0 = base + k * PACKET, cnt = n - s0 < PACKET ? n - s0 : PACKET;
