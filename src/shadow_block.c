@@ -85,6 +85,9 @@ static inline double max2(double a, double b) { return a > b ? a : b; }
  * needs f >= 0 then fails for every segment, and skipping the loop changes no decision. */
 static inline bool box_negative(const pn_fan *b, double f0, double f1, double f2) {
     double hi = f0 + max2(f1 * b->s0, f1 * b->s1) + max2(f2 * b->t0, f2 * b->t1);
+    /* The margin -1e-9 mag is <= 0: a hi that is not negative (or NaN) fails without it, the
+     * common case in a shadow's penumbra and umbra, where every cull test fails. */
+    if (!(hi < 0.0)) return false;
     double mag = fabs(f0) + fabs(f1) * max2(fabs(b->s0), fabs(b->s1)) + fabs(f2) * max2(fabs(b->t0), fabs(b->t1));
     return hi < -1e-9 * mag;
 }
@@ -98,6 +101,12 @@ static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim 
     const pn_vec3 d0 = pn_sub(f->o, x), oq = pn_sub(x, p->p);
     /* D' = sg n.d and, for the kinds, U' = (oq.ua) D' + |num| d.ua, V' likewise, Q' = oq D' + |num| d. */
     const double D0 = sg * pn_dot(p->n, d0), D1 = sg * pn_dot(p->n, f->e1), D2 = sg * pn_dot(p->n, f->e2);
+    /* Culling: most occluders miss the whole fan of a shading point (it does not cross their
+     * plane, or passes beside one of their edges), which one linear condition shows over the
+     * box; the disk by |Q'_i| <= r D', necessary for its |Q'| <= r D'. Each test is made as soon
+     * as its coefficients are known (the fan's plane first, then U', then V'), so a culled
+     * occluder costs only what its failing test needs; the decisions are those of all tests. */
+    if (box_negative(f, D0 - dmin, D1, D2)) return;
     double c[3][3]; /* U', V' or Q'x, Q'y, Q'z: constant, s and t coefficients */
     if (kind < 2) {
         const pn_vec3 *dir[2] = {&p->ua, &p->va};
@@ -106,6 +115,8 @@ static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim 
             c[k][0] = o * D0 + anum * pn_dot(d0, *dir[k]);
             c[k][1] = o * D1 + anum * pn_dot(f->e1, *dir[k]);
             c[k][2] = o * D2 + anum * pn_dot(f->e2, *dir[k]);
+            if (box_negative(f, c[k][0], c[k][1], c[k][2])) return;
+            if (kind == 0 && box_negative(f, D0 - c[k][0], D1 - c[k][1], D2 - c[k][2])) return;
         }
     } else {
         const double oc[3] = {oq.x, oq.y, oq.z}, dc[3] = {d0.x, d0.y, d0.z};
@@ -118,16 +129,7 @@ static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim 
     }
     const double u0 = c[0][0], u1 = c[0][1], u2 = c[0][2], v0 = c[1][0], v1 = c[1][1], v2 = c[1][2];
     const double w0 = c[2][0], w1 = c[2][1], w2 = c[2][2], r2 = p->r * p->r;
-    /* Culling: most occluders miss the whole fan of a shading point (it does not cross their
-     * plane, or passes beside one of their edges), which one linear condition shows over the
-     * box; the disk by |Q'_i| <= r D', necessary for its |Q'| <= r D'. */
-    if (box_negative(f, D0 - dmin, D1, D2)) return;
-    if (kind == 0 && (box_negative(f, u0, u1, u2) || box_negative(f, v0, v1, v2) ||
-                      box_negative(f, D0 - u0, D1 - u1, D2 - u2) || box_negative(f, D0 - v0, D1 - v1, D2 - v2)))
-        return;
-    if (kind == 1 && (box_negative(f, u0, u1, u2) || box_negative(f, v0, v1, v2) ||
-                      box_negative(f, D0 - u0 - v0, D1 - u1 - v1, D2 - u2 - v2)))
-        return;
+    if (kind == 1 && box_negative(f, D0 - u0 - v0, D1 - u1 - v1, D2 - u2 - v2)) return;
     if (kind == 2) {
         const double r = p->r;
         for (int k = 0; k < 3; ++k)
