@@ -436,6 +436,20 @@ fill_packet(struct RTCRay16 *restrict r, int *restrict valid, pn_vec3 org, doubl
     }
 }
 
+/* What a filled packet needs, in 32-bit lanes apart from fill_packet's doubles (together they did
+ * not vectorise): FILL_UNMASKED when a tested segment's target has no mask bit of its own (the
+ * filter must check the ends), | FILL_SMALL when a tested segment's mask meets small_bits. */
+enum { FILL_UNMASKED = 1, FILL_SMALL = 2 };
+PN_VECTOR_CLONES static int packet_needs(const struct RTCRay16 *restrict r, const int *restrict valid,
+                                         const int32_t *restrict target, unsigned self_bit, unsigned small_bits) {
+    int unmasked = 0, small = 0;
+    for (int l = 0; l < PACKET; ++l) {
+        unmasked |= valid[l] & (target[l] >= 0) & (r->mask[l] == ~self_bit);
+        small |= valid[l] & ((r->mask[l] & small_bits) != 0);
+    }
+    return (unmasked ? FILL_UNMASKED : 0) | (small ? FILL_SMALL : 0);
+}
+
 void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, int n, const double *yx,
                                  const double *yy, const double *yz, const int32_t *target, const double *g,
                                  unsigned char *blocked) {
@@ -454,6 +468,9 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
     unsigned self_bit = self >= 0 ? e->bit[self] : 0;
     q.check_ends = !e->masks || (self >= 0 && !self_bit);
     enum { MAXP = CHUNK / PACKET };
+    /* mask bits that send a ray through the small scene too (all, when masks are not honoured) */
+    unsigned small_bits = !e->small ? 0u : e->masks ? e->small_bits : ~0u;
+    int fill[MAXP];
     _Alignas(64) int valid[MAXP][PACKET];
     struct RTCRay16 r[MAXP];
     /* All rays of the block first (double arithmetic under the caller's MXCSR), then one switch
@@ -475,20 +492,18 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
                 kx = px, ky = py, kz = pz, kt = pt, kg = pg;
             }
             fill_packet(&r[k], valid[k], org, e->margin, self_bit, e->bit, s0, kx, ky, kz, kt, kg);
-            /* a tested segment whose target has no mask bit of its own */
-            int unmasked = 0;
-            for (int l = 0; l < PACKET; ++l) unmasked |= valid[k][l] & (kt[l] >= 0) & (r[k].mask[l] == ~self_bit);
-            q.check_ends |= unmasked != 0;
+            fill[k] = packet_needs(&r[k], valid[k], kt, self_bit, small_bits);
+            q.check_ends |= (fill[k] & FILL_UNMASKED) != 0;
         }
         _mm_setcsr(q.embree_csr);
         for (int k = 0; k < np; ++k) {
             rtcOccluded16(valid[k], e->scene, &q.rtc, &r[k]);
-            if (!e->small) continue;
+            if (!(fill[k] & FILL_SMALL)) continue;
             /* the small scene for the lanes still unblocked whose masks let some of it through */
             _Alignas(64) int rest[PACKET];
             int any = 0;
             for (int l = 0; l < PACKET; ++l) {
-                rest[l] = valid[k][l] & -(r[k].tfar[l] != -INFINITY) & -((r[k].mask[l] & e->small_bits) != 0 || !e->masks);
+                rest[l] = valid[k][l] & -(r[k].tfar[l] != -INFINITY) & -((r[k].mask[l] & small_bits) != 0);
                 any |= rest[l];
             }
             if (any) rtcOccluded16(rest, e->small, &q.rtc, &r[k]);
