@@ -22,7 +22,7 @@ typedef struct area_pass {
  * linear in (u, v): a sample's weight is cx c / r^4 with one constant c, and no 3D point is
  * stored. Returns false when the pass is not of that kind; *c <= 0 when x sees the light's
  * back (every weight 0). */
-static bool area_fan(const pn_integrator *it, const area_pass *pass, pn_vec3 x, pn_fan *fan, double *c) {
+static inline __attribute__((always_inline)) bool area_fan(const pn_integrator *it, const area_pass *pass, pn_vec3 x, pn_fan *fan, double *c) {
     const pn_light_info *li = pass->li;
     if (!li || li->nprims != 1 || li->light->emission != PN_EMISSION_LAMBERTIAN || it->bias.drop_light_cos)
         return false;

@@ -22,12 +22,9 @@ void pn_pattern_init(pn_pattern_gen *g, pn_pattern kind, int count, uint64_t key
     pn_pattern_rekey(g, key, randomise);
 }
 
-void pn_pattern_rekey(pn_pattern_gen *g, uint64_t key, bool randomise) {
-    g->key = key;
-    /* The shift uses counters past any sample's, so it is independent of the points. Only the
-     * grid uses it: the other kinds skip its two uniforms (this runs once per shading point). */
-    g->shift = randomise && g->kind == PN_PATTERN_GRID ? pn_v2(pn_rng_uniform(key, UINT64_MAX - 1), pn_rng_uniform(key, UINT64_MAX - 2))
-                         : pn_v2(0.0, 0.0);
+pn_vec2 pn_pattern_grid_shift(uint64_t key) {
+    /* The shift uses counters past any sample's, so it is independent of the points. */
+    return pn_v2(pn_rng_uniform(key, UINT64_MAX - 1), pn_rng_uniform(key, UINT64_MAX - 2));
 }
 
 static inline double wrap01(double x) {

@@ -34,9 +34,16 @@ typedef struct pn_pattern_gen {
 
 /* randomise: per-stream randomisation (the grid shift); false gives the plain grid. */
 void pn_pattern_init(pn_pattern_gen *g, pn_pattern kind, int count, uint64_t key, bool randomise);
+/* The grid's Cranley-Patterson shift for a stream key (two uniforms). */
+pn_vec2 pn_pattern_grid_shift(uint64_t key);
 /* Gives g (initialised) another stream key: the same as pn_pattern_init with the same kind and
- * count, without recomputing the grid shape (per-pixel loops set the shape up once). */
-void pn_pattern_rekey(pn_pattern_gen *g, uint64_t key, bool randomise);
+ * count, without recomputing the grid shape (per-pixel loops set the shape up once). Inline:
+ * it runs once per shading point. Only the grid uses a shift: the other kinds skip its two
+ * uniforms. */
+static inline void pn_pattern_rekey(pn_pattern_gen *g, uint64_t key, bool randomise) {
+    g->key = key;
+    g->shift = randomise && g->kind == PN_PATTERN_GRID ? pn_pattern_grid_shift(key) : pn_v2(0.0, 0.0);
+}
 pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k);
 /* Points k0 .. k0+n-1 into ux[], uy[] (structure of arrays, for the block estimators): exactly
  * the values pn_pattern_point gives, one loop per kind so the compiler can vectorise it. */

@@ -202,7 +202,7 @@ static inline void put_pixel(job *jb, uint64_t pixel, const double mean[3], cons
     for (int c = 0; c < 3; ++c) {
         rgb[c] = (float)mean[c];
         vo[c] = (float)var[c];
-        finite = finite && isfinite(rgb[c]) && isfinite(vo[c]);
+        finite &= isfinite(rgb[c]) & isfinite(vo[c]); /* no branches: they are all finite */
     }
     if (!finite) note_bad_pixel(tc, (int64_t)pixel);
     /* A valid scene never gives NaN/Inf (the loader's checks, the fuzzer's tiny renders): one
