@@ -30,12 +30,25 @@ static inline void sa_prepare_prim(pn_sa_light *L, const pn_prim *p, pn_vec3 x) 
     if (PN_SA_SWITCH_RATIO > 1.0) pn_sa_switch_to_area(L, PN_SA_SWITCH_RATIO);
 }
 
-/* The Jacobian spread bound of one primitive from x without preparing it (solid_angle.h), or
- * infinity where the area kernel is not the cheaper one: spheres (the cone sampler is cheap) and
+/* Whether x sees a planar primitive's non-emitting side or lies in its plane (h = 0: every cos_y
+ * is 0): the light is then exactly dark from x under either density, whatever its Jacobian
+ * spread, so it must not hold the point in the solid-angle path. The area kernel scores it with
+ * this same h (integrator_area.c, area_fan: every weight 0, no shadow ray). cornell_box: the
+ * ceiling above its light, 0.1 mm behind the light's back, has the largest spreads of the scene
+ * (10^4-10^10) and was the only part left in the solid-angle path (docs/sampling.md s.4). */
+static inline bool prim_dark_from(const pn_prim *p, bool two_sided, pn_vec3 x) {
+    if (p->type == PN_PRIM_SPHERE) return false;
+    double h = pn_dot(p->n, pn_sub(x, p->p));
+    return h == 0.0 || (h < 0.0 && !two_sided);
+}
+
+/* The Jacobian spread bound of one primitive from x without preparing it (solid_angle.h); 1
+ * where the primitive is dark from x; infinity where the area kernel is not the cheaper one: spheres (the cone sampler is cheap) and
  * a lone triangle (the block sampler serves it in ~20 ns a sample, the area kernel's general
  * path takes ~40: triangle_square, docs/sampling.md s.3). A mesh's triangles are eligible: the
  * solid-angle path prepares them per sample. */
-static inline double prim_jacobian_ratio(const pn_prim *p, bool mesh, pn_vec3 x) {
+static inline double prim_jacobian_ratio(const pn_prim *p, bool mesh, bool two_sided, pn_vec3 x) {
+    if (prim_dark_from(p, two_sided, x)) return 1.0;
     switch (p->type) {
     case PN_PRIM_PARALLELOGRAM: return pn_sa_parallelogram_jacobian_ratio(x, p->p, p->a, p->b);
     case PN_PRIM_TRIANGLE:
@@ -52,9 +65,11 @@ static inline bool point_to_area(const pn_integrator *it, pn_vec3 x) {
      * of area sampling that a solid-angle render must not inherit. */
     if (!(R > 1.0) || it->s.light_sampling != PN_LS_SOLID_ANGLE || it->bias.drop_light_cos || it->lights.n == 0)
         return false;
-    const pn_prim *prims = NULL;
+    const pn_prim *prims = pn_world_prims(it->world);
     for (int l = 0; l < it->lights.n; ++l) {
         const pn_light_info *li = &it->lights.info[l];
+        bool two_sided = li->light->two_sided;
+        if (li->sa_rect && prim_dark_from(&prims[li->first_prim], two_sided, x)) continue;
         if (li->sa_rect || li->sa_flat) { /* precomputed: a lone rectangle, a flat mesh */
             double a, b;
             if (li->sa_rect) pn_sa_rect_frame_r2(&li->sa_frame, x, &a, &b);
@@ -62,9 +77,8 @@ static inline bool point_to_area(const pn_integrator *it, pn_vec3 x) {
             if (!pn_sa_cube_within(a, b, R)) return false;
             continue;
         }
-        if (!prims) prims = pn_world_prims(it->world);
         for (int32_t k = 0; k < li->nprims; ++k)
-            if (!(prim_jacobian_ratio(&prims[li->first_prim + k], li->nprims > 1, x) <= R)) return false;
+            if (!(prim_jacobian_ratio(&prims[li->first_prim + k], li->nprims > 1, two_sided, x) <= R)) return false;
     }
     return true;
 }

@@ -6,6 +6,9 @@
  *   rectangles and disks, so where the true spread is below R / 1.05 it fires and where it is
  *   above R it does not; R = 1, MIS, sphere lights and lone triangles never switch (a mesh's
  *   triangles do: a flat mesh by one bound for all, checked against the brute force too).
+ *   A light that is dark from x (the brute force finds cos_y <= 0 at every grid point: x behind
+ *   a one-sided light) never holds a point, whatever its spread, lone triangles included; a
+ *   two-sided light seen from behind is not dark. A dark point's estimate is exactly 0.
  * - The switched estimate agrees with pure solid-angle sampling: two-sample z-test on 2^20
  *   independent samples each, |z| <= 4.5 (two-sided false-alarm rate 6.8e-6 per check;
  *   15 checks: ~1e-4 per run; fixed seeds, so a run is reproducible).
@@ -39,7 +42,11 @@ static const char *head =
     "\"lights\":[%s]%s}";
 
 #define RECT "{\"type\":\"parallelogram\",\"origin\":[-0.5,-0.3,2],\"edge1\":[0,0.6,0],\"edge2\":[1,0,0],\"radiance\":[20,20,20]}"
+/* Its front faces up: the floor sees its back (dark). TRI_FRONT: the same, facing the floor. */
 #define TRI "{\"type\":\"triangle\",\"vertices\":[[-0.5,-0.5,1.5],[0.6,-0.4,1.7],[0,0.5,1.6]],\"radiance\":[20,20,20]}"
+#define TRI_FRONT "{\"type\":\"triangle\",\"vertices\":[[-0.5,-0.5,1.5],[0,0.5,1.6],[0.6,-0.4,1.7]],\"radiance\":[20,20,20]}"
+#define RECT_2S "{\"type\":\"parallelogram\",\"origin\":[-0.5,-0.3,2],\"edge1\":[0,0.6,0],\"edge2\":[1,0,0]," \
+                "\"radiance\":[20,20,20],\"two_sided\":true}"
 #define DISK "{\"type\":\"disk\",\"center\":[1,0.5,1.2],\"normal\":[-0.3,-0.2,-1],\"radius\":0.3,\"radiance\":[30,30,30]}"
 #define MESH "{\"type\":\"mesh\",\"positions\":[[-0.5,-0.5,2],[-0.5,0.5,2.1],[0.5,-0.5,1.9],[0.5,0.5,2]]," \
              "\"indices\":[[0,1,2],[1,3,2]],\"radiance\":[10,10,10]}"
@@ -94,9 +101,12 @@ static bool prim_point(const pn_prim *p, double u, double v, pn_vec3 *y) {
     }
 }
 
-/* J_max / J_min (J = |cos_y| / r^2) over a 201 x 201 grid on the primitive; infinity: sphere. */
-static double brute_ratio(const pn_prim *p, pn_vec3 x) {
+/* J_max / J_min (J = |cos_y| / r^2) over a 201 x 201 grid on the primitive; infinity: sphere.
+ * *dark: no grid point emits towards x (cos_y <= 0 everywhere, or == 0 for a two-sided light). */
+static double brute_ratio(const pn_prim *p, bool two_sided, pn_vec3 x, bool *dark) {
+    *dark = false;
     if (p->type == PN_PRIM_SPHERE) return INFINITY;
+    *dark = true;
     pn_vec3 nl = pn_normalize(p->type == PN_PRIM_DISK ? p->n : pn_cross(p->a, p->b));
     double jmin = INFINITY, jmax = 0.0, lo = p->type == PN_PRIM_DISK ? -1.0 : 0.0;
     enum { G = 200 };
@@ -105,6 +115,8 @@ static double brute_ratio(const pn_prim *p, pn_vec3 x) {
             pn_vec3 y;
             if (!prim_point(p, lo + (1.0 - lo) * a / G, lo + (1.0 - lo) * b / G, &y)) continue;
             pn_vec3 d = pn_sub(y, x);
+            double cy = -pn_dot(nl, d); /* |d| cos_y */
+            if (cy > 0.0 || (two_sided && cy != 0.0)) *dark = false;
             double r2 = pn_length2(d), j = fabs(pn_dot(nl, d)) / (r2 * sqrt(r2));
             jmin = fmin(jmin, j), jmax = fmax(jmax, j);
         }
@@ -134,15 +146,16 @@ static void check_prepared(const pn_prim *p, pn_vec3 x, double bound) {
     if (!(fabs(r - bound) <= 1e-12 * bound)) fail_msg("prepared ratio %.17g, geometric %.17g", r, bound);
 }
 
-static void dispatch_case(const char *name, const char *lights, bool tight_shapes) {
+/* 300 random points x over the floor's square, 0 <= z <= zmax. */
+static int dispatch_case(const char *name, const char *lights, bool tight_shapes, double zmax) {
     fixture f;
     setup(&f, "", lights, NULL);
     const pn_prim *prims = pn_world_prims(f.w);
     const double Rs[] = {1.0, 1.5, 3.0, 10.0};
-    int fired[4] = {0}, kept[4] = {0};
+    int fired[4] = {0}, kept[4] = {0}, ndark = 0;
     pn_rng rng = pn_rng_make(pn_rng_key(77, 0, 0));
     for (int i = 0; i < 300; ++i) {
-        pn_vec3 x = pn_v3(-3.0 + 6.0 * pn_rng_next(&rng), -3.0 + 6.0 * pn_rng_next(&rng), 1.1 * pn_rng_next(&rng));
+        pn_vec3 x = pn_v3(-3.0 + 6.0 * pn_rng_next(&rng), -3.0 + 6.0 * pn_rng_next(&rng), zmax * pn_rng_next(&rng));
         double brute = 1.0, bound = 1.0;
         bool tight = tight_shapes;
         for (int l = 0; l < f.it.lights.n; ++l) {
@@ -150,7 +163,8 @@ static void dispatch_case(const char *name, const char *lights, bool tight_shape
             double brute_l = 1.0;
             for (int k = 0; k < li->nprims; ++k) {
                 const pn_prim *p = &prims[li->first_prim + k];
-                double b = bound_ratio(p, x), t = brute_ratio(p, x);
+                bool dark;
+                double b = bound_ratio(p, x), t = brute_ratio(p, li->light->two_sided, x, &dark);
                 /* Tight where the grid resolves the nearest point (not from just above the light). */
                 pn_vec3 nl = pn_normalize(p->type == PN_PRIM_DISK ? p->n : pn_cross(p->a, p->b));
                 double h = fabs(pn_dot(nl, pn_sub(x, p->p)));
@@ -160,11 +174,15 @@ static void dispatch_case(const char *name, const char *lights, bool tight_shape
                 if (!(b >= t * (1.0 - 1e-9))) fail_msg("%s: bound %.17g below the brute-force ratio %.17g", name, b, t);
                 if (tight_p && !(b <= 1.05 * t)) fail_msg("%s: bound %.6g not tight (brute force %.6g)", name, b, t);
                 check_prepared(p, x, b);
-                /* A lone triangle never switches (the area kernel is not the cheaper there). */
+                /* A lone triangle never switches (the area kernel is not the cheaper there),
+                 * unless it is dark from x; a dark primitive never holds the point (but a flat
+                 * mesh is judged by its one bound). */
                 bool eligible = !(p->type == PN_PRIM_TRIANGLE && li->nprims == 1);
+                bool counts_dark = dark && !li->sa_flat;
+                ndark += counts_dark;
                 brute_l = fmax(brute_l, t);
-                brute = fmax(brute, eligible ? t : INFINITY);
-                if (!li->sa_flat) bound = fmax(bound, eligible ? b : INFINITY);
+                brute = fmax(brute, counts_dark ? 1.0 : eligible ? t : INFINITY);
+                if (!li->sa_flat) bound = fmax(bound, counts_dark ? 1.0 : eligible ? b : INFINITY);
             }
             if (li->sa_flat) { /* a flat mesh: one bound for all its triangles */
                 double b = pn_sa_flat_jacobian_ratio(&li->sa_bound, x);
@@ -187,20 +205,30 @@ static void dispatch_case(const char *name, const char *lights, bool tight_shape
         assert_false(pn_sa_point_to_area(&f.it, x));
         f.it.s.light_sampling = PN_LS_SOLID_ANGLE;
     }
-    printf("  %s: switched at R = 1 / 1.5 / 3 / 10: %d / %d / %d / %d of 300\n", name, fired[0], fired[1], fired[2], fired[3]);
+    printf("  %s: switched at R = 1 / 1.5 / 3 / 10: %d / %d / %d / %d of 300 (%d dark primitive-points)\n", name,
+           fired[0], fired[1], fired[2], fired[3], ndark);
     assert_int_equal(fired[0], 0);
-    assert_true(kept[3] < 300 || strcmp(name, "triangle") == 0);
+    assert_true(kept[3] < 300 || strcmp(name, "front triangle") == 0);
     teardown(&f);
+    return ndark;
 }
 
 static void test_dispatch_matches_ratio(void **state) {
     (void)state;
-    dispatch_case("rectangle", RECT, true);
-    dispatch_case("triangle", TRI, false); /* never switches: asserted by the expected dispatch */
-    dispatch_case("disk", DISK, true);
-    dispatch_case("rectangle + disk", RECT "," DISK, true);
-    dispatch_case("mesh", MESH, false);
-    dispatch_case("bent mesh", MESH_BENT, false);
+    /* Below every light (z <= 1.1): the back-facing triangle TRI is dark everywhere, the tilted
+     * disk from some points; the flat mesh is judged by its one bound (never dark). */
+    assert_int_equal(dispatch_case("rectangle", RECT, true, 1.1), 0);
+    assert_int_equal(dispatch_case("triangle", TRI, false, 1.1), 300); /* dark: switches at any R > 1 */
+    assert_int_equal(dispatch_case("front triangle", TRI_FRONT, false, 1.1), 0); /* never switches */
+    dispatch_case("disk", DISK, true, 1.1);
+    dispatch_case("rectangle + disk", RECT "," DISK, true, 1.1);
+    assert_int_equal(dispatch_case("mesh", MESH, false, 1.1), 0);
+    dispatch_case("bent mesh", MESH_BENT, false, 1.1); /* its steeper triangle: dark from some */
+    /* From both sides (z <= 4): points above the lights see their backs. */
+    assert_true(dispatch_case("rectangle, both sides", RECT, true, 4.0) > 50);
+    assert_true(dispatch_case("rectangle + disk, both sides", RECT "," DISK, true, 4.0) > 50);
+    assert_true(dispatch_case("bent mesh, both sides", MESH_BENT, false, 4.0) > 50);
+    assert_int_equal(dispatch_case("two-sided rectangle, both sides", RECT_2S, true, 4.0), 0);
     fixture f;
     setup(&f, "", MESH "," MESH_BENT, NULL);
     assert_true(f.it.lights.info[0].sa_flat);  /* coplanar triangles: one bound */
@@ -217,7 +245,7 @@ typedef struct estimate { double E, se; uint64_t switched; } estimate;
 
 /* E (red) at x with normal +z from NB x 256 samples of the integrator (independent pattern). */
 #define NB 4096
-static estimate integrate(const pn_integrator *it, pn_vec3 x, uint64_t seed) {
+static estimate integrate_n(const pn_integrator *it, pn_vec3 x, pn_vec3 n, uint64_t seed) {
     pn_accum3 acc;
     pn_accum3_reset(&acc);
     pn_sample_counts cnt = {0, 0, 0};
@@ -225,13 +253,15 @@ static estimate integrate(const pn_integrator *it, pn_vec3 x, uint64_t seed) {
     for (int b = 0; b < NB; ++b) {
         pn_pattern_gen g;
         pn_pattern_init(&g, PN_PATTERN_INDEPENDENT, 256, pn_rng_key(seed, (uint64_t)b, 2), true);
-        pn_integrator_sample(it, x, pn_v3(0, 0, 1), -1, &g, pn_rng_key(seed, (uint64_t)b, 3), one, &acc, &cnt);
+        pn_integrator_sample(it, x, n, -1, &g, pn_rng_key(seed, (uint64_t)b, 3), one, &acc, &cnt);
     }
     double m[3], v[3];
     pn_accum3_moments(&acc, m, v);
     estimate e = {m[0], sqrt(v[0]), cnt.switched_points};
     return e;
 }
+
+static estimate integrate(const pn_integrator *it, pn_vec3 x, uint64_t seed) { return integrate_n(it, x, pn_v3(0, 0, 1), seed); }
 
 static double zscore(estimate a, estimate b) { return (a.E - b.E) / sqrt(a.se * a.se + b.se * b.se); }
 
@@ -277,6 +307,28 @@ static void test_switched_agrees_with_pure(void **state) {
     double z = zscore(sw, pure);
     printf("  mesh: pure %.6g +- %.2g, switched %.6g +- %.2g, z = %.2f\n", pure.E, pure.se, sw.E, sw.se, z);
     if (!(fabs(z) <= Z_OK)) fail_msg("mesh: z = %.2f", z);
+    teardown(&f);
+}
+
+/* Above the rectangle, facing it: x sees its back (cornell_box's ceiling). Both kernels give
+ * exactly 0; the point switches at any R > 1 whatever its spread (here ~10^8). */
+static void test_dark_point_is_zero(void **state) {
+    (void)state;
+    fixture f;
+    setup(&f, "", RECT, NULL);
+    const pn_prim *p = &pn_world_prims(f.w)[f.it.lights.info[0].first_prim];
+    pn_vec3 x = pn_v3(0.1, 0.05, 2.001), down = pn_v3(0, 0, -1);
+    double spread = pn_sa_parallelogram_jacobian_ratio(x, p->p, p->a, p->b);
+    f.it.sa_switch_ratio = 1.0;
+    estimate pure = integrate_n(&f.it, x, down, 31);
+    f.it.sa_switch_ratio = PN_SA_SWITCH_DEFAULT;
+    estimate sw = integrate_n(&f.it, x, down, 32);
+    printf("  dark point: spread %.3g, pure %g (switched %llu), default R %g (switched %llu)\n", spread, pure.E,
+           (unsigned long long)pure.switched, sw.E, (unsigned long long)sw.switched);
+    assert_true(spread > 1e6);
+    assert_true(pure.E == 0.0 && sw.E == 0.0);
+    assert_int_equal(pure.switched, 0);
+    assert_int_equal(sw.switched, NB);
     teardown(&f);
 }
 
@@ -369,6 +421,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_dispatch_matches_ratio),
         cmocka_unit_test(test_switched_agrees_with_pure),
+        cmocka_unit_test(test_dark_point_is_zero),
         cmocka_unit_test(test_mutants_rejected),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
