@@ -36,10 +36,10 @@ static inline void sa_prepare_prim(pn_sa_light *L, const pn_prim *p, pn_vec3 x) 
  * this same h (integrator_area.c, area_fan: every weight 0, no shadow ray). cornell_box: the
  * ceiling above its light, 0.1 mm behind the light's back, has the largest spreads of the scene
  * (10^4-10^10) and was the only part left in the solid-angle path (docs/sampling.md s.4). */
+static inline bool dark_at_height(double h, bool two_sided) { return h == 0.0 || (h < 0.0 && !two_sided); }
+
 static inline bool prim_dark_from(const pn_prim *p, bool two_sided, pn_vec3 x) {
-    if (p->type == PN_PRIM_SPHERE) return false;
-    double h = pn_dot(p->n, pn_sub(x, p->p));
-    return h == 0.0 || (h < 0.0 && !two_sided);
+    return p->type != PN_PRIM_SPHERE && dark_at_height(pn_dot(p->n, pn_sub(x, p->p)), two_sided);
 }
 
 /* The Jacobian spread bound of one primitive from x without preparing it (solid_angle.h); 1
@@ -65,18 +65,22 @@ static inline bool point_to_area(const pn_integrator *it, pn_vec3 x) {
      * of area sampling that a solid-angle render must not inherit. */
     if (!(R > 1.0) || it->s.light_sampling != PN_LS_SOLID_ANGLE || it->bias.drop_light_cos || it->lights.n == 0)
         return false;
-    const pn_prim *prims = pn_world_prims(it->world);
+    const pn_prim *prims = NULL;
     for (int l = 0; l < it->lights.n; ++l) {
         const pn_light_info *li = &it->lights.info[l];
         bool two_sided = li->light->two_sided;
-        if (li->sa_rect && prim_dark_from(&prims[li->first_prim], two_sided, x)) continue;
         if (li->sa_rect || li->sa_flat) { /* precomputed: a lone rectangle, a flat mesh */
             double a, b;
-            if (li->sa_rect) pn_sa_rect_frame_r2(&li->sa_frame, x, &a, &b);
-            else pn_sa_flat_r2(&li->sa_bound, x, &a, &b);
+            if (li->sa_rect) {
+                /* The frame's normal is the primitive's (e1 x e2): the same height. */
+                if (dark_at_height(pn_sa_rect_frame_r2(&li->sa_frame, x, &a, &b), two_sided)) continue;
+            } else {
+                pn_sa_flat_r2(&li->sa_bound, x, &a, &b);
+            }
             if (!pn_sa_cube_within(a, b, R)) return false;
             continue;
         }
+        if (!prims) prims = pn_world_prims(it->world);
         for (int32_t k = 0; k < li->nprims; ++k)
             if (!(prim_jacobian_ratio(&prims[li->first_prim + k], li->nprims > 1, two_sided, x) <= R)) return false;
     }

@@ -188,13 +188,14 @@ static inline bool pn_sa_rect_frame_make(pn_sa_rect_frame *f, pn_vec3 o, pn_vec3
 }
 
 /* x's coordinates in the frame give the nearest point (the clamped foot) and the farthest
- * corner exactly. */
-static inline void pn_sa_rect_frame_r2(const pn_sa_rect_frame *f, pn_vec3 x, double *rmax2, double *rmin2) {
+ * corner exactly. Returns x's signed height above the plane (along m, the normal e1 x e2). */
+static inline double pn_sa_rect_frame_r2(const pn_sa_rect_frame *f, pn_vec3 x, double *rmax2, double *rmin2) {
     pn_vec3 d = pn_sub(x, f->o);
     double s = pn_dot(d, f->ex), t = pn_dot(d, f->ey), h = pn_dot(d, f->m);
     double ds = s - pn_sa_min(pn_sa_max(s, 0.0), f->lx), dt = t - pn_sa_min(pn_sa_max(t, 0.0), f->ly);
     double as = pn_sa_max(fabs(s), fabs(s - f->lx)), at = pn_sa_max(fabs(t), fabs(t - f->ly));
     *rmax2 = as * as + at * at + h * h, *rmin2 = ds * ds + dt * dt + h * h;
+    return h;
 }
 
 static inline double pn_sa_rect_frame_ratio(const pn_sa_rect_frame *f, pn_vec3 x) {
