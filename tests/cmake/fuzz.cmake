@@ -41,8 +41,8 @@ set(PN_FUZZ_INPUTS_scene ${PROJECT_SOURCE_DIR}/scenes ${PROJECT_SOURCE_DIR}/test
 set(PN_FUZZ_INPUTS_probes ${PROJECT_SOURCE_DIR}/tests/data/probes ${PN_FUZZ_DIR}/seeds/probes
     ${PN_FUZZ_DIR}/regressions/probes)
 set(PN_FUZZ_INPUTS_exr ${PN_FUZZ_DIR}/seeds/exr ${PN_FUZZ_DIR}/regressions/exr)
-set(PN_FUZZ_INPUTS_oiio ${PN_FUZZ_DIR}/seeds/exr ${PN_FUZZ_DIR}/regressions/oiio
-    ${PN_FUZZ_DIR}/regressions/exr)
+set(PN_FUZZ_INPUTS_oiio ${PN_FUZZ_DIR}/seeds/exr ${PN_FUZZ_DIR}/seeds/oiio
+    ${PN_FUZZ_DIR}/regressions/oiio ${PN_FUZZ_DIR}/regressions/exr)
 
 foreach(t ${PN_FUZZ_TARGETS})
   pn_fuzz_target(fuzz_replay_${t} ${t} ${PN_FUZZ_DIR}/replay_main.c)

@@ -299,6 +299,11 @@ def suite_bad_input(a):
     with open(garbage, "wb") as f:
         f.write(b"\x76\x2f\x31\x01 this is not an EXR file")
     missing = f"{w}/does-not-exist.exr"
+    misnamed = f"{w}/png-bytes.exr"  # a PNG under an .exr name: refused, not read as PNG
+    out = synth.oiio.ImageOutput.create("png")
+    out.open(misnamed, synth.oiio.ImageSpec(32, 24, 3, "uint8"))
+    out.write_image(np.full((24, 32, 3), 128, np.uint8))
+    out.close()
     cases = [  # (what, args, file the message must name, words it must contain)
         ("NaN pixel", [good_r, nan_t], nan_t, ["1 NaN", "pixel (5, 3)", "channel G"]),
         ("NaN and Inf", [good_r, inf_t], inf_t, ["1 NaN and 1 Inf"]),
@@ -309,6 +314,8 @@ def suite_bad_input(a):
         ("missing file", [good_r, missing], missing, ["no such file"]),
         ("missing reference", [missing, good_t], missing, ["no such file"]),
         ("unreadable file", [good_r, garbage], garbage, ["cannot read"]),
+        ("extension names another format", [good_r, misnamed, "--test-var", good_t], misnamed,
+         ["is not an OpenEXR file", "read as openexr", "no other reader is tried"]),
         ("no RGB channels", [good_r, gray], gray, ["no R, G, B", "Y"]),
         ("different channels", [good_r, rgba], rgba, ["channels R,G,B,A differ"]),
         ("no variance (analytic)", [good_r, novar], novar, ["no variance", "--test-var"]),

@@ -1,17 +1,24 @@
 // fuzz_oiio.cpp - fuzz target: the comparison tool's image reader (tools/compare/image_io.cpp,
 // OpenImageIO and the C++ OpenEXR library), compiled into this target from its sources.
 //
-// pn::read_image takes a path, and OpenImageIO picks the format reader by extension, so each
-// input is written to one scratch file NAME.exr (in $TMPDIR, default /tmp; /dev/shm when it
-// exists) and read back. Checked: the only exception is pn::InputError, whose message is one
-// line naming the file; an accepted image has R, G, B first, at most 4 colour channels, a
-// variance plane of the same shape or none; check_values either accepts or throws InputError.
-// OpenImageIO itself is not instrumented (Debian's build): coverage guidance sees only
-// image_io.cpp, but ASan still catches heap misuse through its malloc and crashes are crashes.
+// pn::read_image takes a path, and `penumbra compare` reads a file only with the reader its
+// extension names (docs/compare.md), so each input is written to one scratch file
+// NAME.<ext> (in $TMPDIR, default /tmp; /dev/shm when it exists) and read back through that
+// same entry. The extension is chosen from the input, among the formats compare documents
+// (pick_extension): by its magic bytes when it has those of one (EXR, PNG, Radiance HDR,
+// TIFF, PFM, WebP in a RIFF container or as a bare VP8L / VP8 bitstream), else by its first
+// byte, so every reader also meets bytes it must refuse. Checked: the only exception is
+// pn::InputError, whose message is one line naming the file; an accepted image has R, G, B
+// first, at most 4 colour channels, a variance plane of the same shape or none; check_values
+// either accepts or throws InputError. OpenImageIO itself is not instrumented (Debian's
+// build): coverage guidance sees only image_io.cpp, but ASan still catches heap misuse
+// through its malloc and crashes are crashes. Not fuzzed: a file whose extension OpenImageIO
+// does not know, which compare still identifies by content (every plugin's set-up, ~10 ms).
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 #include <OpenImageIO/imageio.h>
@@ -19,10 +26,32 @@
 #include "fuzz_common.h"
 #include "image_io.h"
 
-static std::string scratch_path()
+static const char *const kExt[] = {"exr", "png", "hdr", "tif", "pfm", "webp"};
+enum { kExr, kPng, kHdr, kTif, kPfm, kWebp, kNumExt };
+
+static bool starts(const unsigned char *d, size_t n, const char *magic, size_t m)
+{
+    return n >= m && memcmp(d, magic, m) == 0;
+}
+
+static int pick_extension(const unsigned char *d, size_t n)
+{
+    if (starts(d, n, "\x76\x2f\x31\x01", 4)) return kExr;
+    if (starts(d, n, "\x89PNG", 4)) return kPng;
+    if (starts(d, n, "#?", 2)) return kHdr;
+    if (starts(d, n, "II*\0", 4) || starts(d, n, "MM\0*", 4) || starts(d, n, "II+\0", 4) || starts(d, n, "MM\0+", 4))
+        return kTif;
+    if (starts(d, n, "PF", 2) || starts(d, n, "Pf", 2)) return kPfm;
+    if ((n >= 12 && starts(d, n, "RIFF", 4) && memcmp(d + 8, "WEBP", 4) == 0) || starts(d, n, "\x2f", 1) ||
+        (n >= 6 && d[3] == 0x9d && d[4] == 0x01 && d[5] == 0x2a))
+        return kWebp;
+    return n ? d[0] % kNumExt : kExr;
+}
+
+static std::string scratch_path(int ext)
 {
     const char *dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : getenv("TMPDIR");
-    return std::string(dir ? dir : "/tmp") + "/pn_fuzz_oiio_" + std::to_string(getpid()) + ".exr";
+    return std::string(dir ? dir : "/tmp") + "/pn_fuzz_oiio_" + std::to_string(getpid()) + "." + kExt[ext];
 }
 
 static void write_file(const std::string &path, const unsigned char *data, size_t size)
@@ -33,15 +62,17 @@ static void write_file(const std::string &path, const unsigned char *data, size_
 
 extern "C" int LLVMFuzzerTestOneInput(const unsigned char *data, size_t size)
 {
-    static const std::string path = scratch_path();
+    static std::string paths[kNumExt];
     static bool once = false;
     if (!once) {
         // OpenEXR's thread pool would otherwise be started and stopped around every file
         // (~0.2 s each): decode in the calling thread. The decoding itself is the same code.
         OIIO::attribute("exr_threads", -1);
         OIIO::attribute("threads", 1);
+        for (int e = 0; e < kNumExt; e++) paths[e] = scratch_path(e);
         once = true;
     }
+    const std::string &path = paths[pick_extension(data, size)];
     write_file(path, data, size);
     try {
         pn::Image img = pn::read_image(path);

@@ -9,13 +9,16 @@
         Regenerates the checked-in extra seeds in tests/fuzz/seeds/: scenes that reach what the
         canonical ones do not (perspective camera, meshes, sphere/triangle/disk lights, every
         estimator and pattern name), probe files, and tiny EXR files rendered by penumbra and
-        re-encoded by oiiotool in every compression, half floats, tiled, without variance.
+        re-encoded by oiiotool in every compression, half floats, tiled, without variance;
+        and for fuzz_oiio the same render in each other format `penumbra compare` documents
+        (PNG, Radiance HDR, TIFF, PFM, WebP), which fuzz_oiio names by their magic bytes.
 
 Seeds are inputs, not expected values: a fuzz target checks its own properties on them.
 """
 import json
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -83,6 +86,31 @@ PROBES = {
 }
 
 
+def write_format_seeds(oiio, src, out):
+    """The render src in each other format compare reads (fuzz_oiio picks the extension by magic)."""
+    os.makedirs(out, exist_ok=True)
+    formats = {  # name: oiiotool arguments after the RGB channels of the render
+        "rgb8.png": ["-d", "uint8"], "rgba16.png": ["--ch", "R,G,B,A=1.0", "-d", "uint16"],
+        "rgbe.hdr": [], "float.tif": ["-d", "float"], "half_tiled.tif": ["-d", "half", "--tile", "16", "16"],
+        "u16_zip.tif": ["-d", "uint16", "--compression", "zip"],
+        "lossless.webp": ["-d", "uint8", "--attrib", "compression", "lossless"],
+        "lossy.webp": ["-d", "uint8"],
+    }
+    for name, args in formats.items():
+        subprocess.run([oiio, src, "--ch", "R,G,B"] + args + ["-o", os.path.join(out, name)], check=True)
+    # Debian's OpenImageIO reads PFM (its pnm plugin) but cannot write it: the same pixels by
+    # hand (a text header, then little-endian float rows from the bottom up).
+    import OpenImageIO as oiio_py  # Debian's python3-openimageio, only for --write-seeds
+    px = oiio_py.ImageInput.open(src)
+    rgb = px.read_image(0, 3, oiio_py.FLOAT)  # (height, width, 3)
+    px.close()
+    h, w = rgb.shape[0], rgb.shape[1]
+    with open(os.path.join(out, "float.pfm"), "wb") as f:
+        f.write(b"PF\n%d %d\n-1.0\n" % (w, h))
+        for y in reversed(range(h)):
+            f.write(struct.pack("<%df" % (3 * w), *[float(v) for v in rgb[y].reshape(-1)]))
+
+
 def write_seeds(penumbra):
     seeds = os.path.join(HERE, "seeds")
     for d in ("scene", "probes", "exr"):
@@ -113,6 +141,7 @@ def write_seeds(penumbra):
         }
         for name, args in variants.items():
             subprocess.run([oiio, src] + args + ["-o", os.path.join(exr, name)], check=True)
+        write_format_seeds(oiio, src, os.path.join(seeds, "oiio"))
     print("make_corpus: wrote seeds in %s" % seeds)
 
 
@@ -134,7 +163,8 @@ def make_corpus(out):
         "scene": ["scenes", "tests/data/scenes", "tests/fuzz/seeds/scene", "tests/fuzz/regressions/scene"],
         "probes": ["tests/data/probes", "tests/fuzz/seeds/probes", "tests/fuzz/regressions/probes"],
         "exr": ["tests/fuzz/seeds/exr", "tests/fuzz/regressions/exr"],
-        "oiio": ["tests/fuzz/seeds/exr", "tests/fuzz/regressions/oiio", "tests/fuzz/regressions/exr"],
+        "oiio": ["tests/fuzz/seeds/exr", "tests/fuzz/seeds/oiio", "tests/fuzz/regressions/oiio",
+                 "tests/fuzz/regressions/exr"],
     }
     for target, dirs in sources.items():
         dst = os.path.join(out, target)

@@ -6,12 +6,19 @@
 #include <OpenImageIO/imageio.h>
 #include <openexr.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
+#include <map>
+#include <memory>
 #include <utility>
 
 using namespace OIIO;
@@ -25,7 +32,15 @@ constexpr long long kMaxValues = 1LL << 31;
 constexpr int kMaxSide = 16384;             // PN_MAX_FILM_DIM
 constexpr long long kMaxPixels = 1LL << 26; // PN_MAX_FILM_PIXELS
 
-[[noreturn]] void fail(const std::string &msg) { throw InputError{msg}; }
+// Messages embed names read from the file (channel names, attribute values), which may hold
+// line breaks: a PNG signature in a channel name split a message in two (fuzz_oiio,
+// tests/fuzz/regressions/oiio/channel_name_newline.exr). The one-line contract is kept here.
+[[noreturn]] void fail(std::string msg)
+{
+    for (char &c : msg)
+        if (c == '\n' || c == '\r') c = ' ';
+    throw InputError{msg};
+}
 
 std::string one_line(std::string s)
 {
@@ -44,6 +59,24 @@ std::string join(const std::vector<std::string> &v)
 
 const std::string kVarPrefix = "variance.";
 
+// The first bytes of a file, for the header pre-checks below: one read(2) with no stream
+// buffer (two std::ifstream opens, 8 KiB buffers each, were 5 % of fuzz_oiio's time).
+constexpr size_t kHeadBytes = 64;
+size_t read_head(const std::string &path, unsigned char (&head)[kHeadBytes])
+{
+    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return 0; // unreadable: OpenImageIO's open says why
+    size_t n = 0;
+    while (n < kHeadBytes) {
+        ssize_t r = ::read(fd, head + n, kHeadBytes - n);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) break;
+        n += (size_t)r;
+    }
+    ::close(fd);
+    return n;
+}
+
 // ---- EXR header pre-check ----------------------------------------------------------------
 // OpenEXR's C++ reader (under OpenImageIO) trusts the sizes in a header: a 440-byte file that
 // declares a 1.6 GB string attribute made it allocate 1.7 GB and spend 13-50 s before failing
@@ -58,13 +91,10 @@ void capture_exr_error(exr_const_context_t, exr_result_t code, const char *msg)
     if (exr_message.empty()) exr_message = msg ? msg : exr_get_default_error_message(code);
 }
 
-void precheck_exr_header(const std::string &path)
+// head, n: the file's first bytes (read_head).
+void precheck_exr_header(const std::string &path, const unsigned char *magic, size_t n)
 {
-    unsigned char magic[4] = {0, 0, 0, 0};
-    {
-        std::ifstream f(path, std::ios::binary);
-        if (!f.read(reinterpret_cast<char *>(magic), 4)) return; // too short: OIIO says why
-    }
+    if (n < 4) return; // too short: OIIO says why
     if (!(magic[0] == 0x76 && magic[1] == 0x2f && magic[2] == 0x31 && magic[3] == 0x01)) return;
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = capture_exr_error;
@@ -141,12 +171,10 @@ bool webp_bitstream_size(const unsigned char *p, size_t n, size_t chunk, long lo
     return false;
 }
 
-void precheck_webp_header(const std::string &path)
+constexpr long long kMaxWebpPixels = 1LL << 24;
+
+void precheck_webp_header(const std::string &path, const unsigned char *b, size_t n)
 {
-    unsigned char b[64] = {0};
-    std::ifstream f(path, std::ios::binary);
-    f.read(reinterpret_cast<char *>(b), sizeof b);
-    size_t n = (size_t)f.gcount();
     long long w = 0, h = 0;
     bool known = false;
     if (n >= 20 && !std::memcmp(b, "RIFF", 4) && !std::memcmp(b + 8, "WEBP", 4)) {
@@ -160,7 +188,91 @@ void precheck_webp_header(const std::string &path)
     } else {
         known = webp_bitstream_size(b, n, n, &w, &h);
     }
-    if (known) check_film_limits(path, w, h);
+    if (!known) return;
+    check_film_limits(path, w, h);
+    // Within the film limits, OpenImageIO still decodes the whole canvas as 8-bit RGBA and
+    // premultiplies it before our banded read can fail on missing data: a 34-byte VP8L header
+    // declaring 4610 x 14337 cost 3 CPU-s and 386 MB in the Release build, over 12 s under
+    // ASan (fuzz_oiio; tests/fuzz/regressions/oiio/webp_4610x14337_slow.webp). So a WebP
+    // (an 8-bit format, never a render's output) is refused beyond 16 Mpixel: 64 MiB of canvas.
+    if (w * h > kMaxWebpPixels)
+        fail(path + ": WebP canvas too large (" + std::to_string(w) + "x" + std::to_string(h) +
+             "; OpenImageIO decodes a WebP whole before any check: at most " +
+             std::to_string(kMaxWebpPixels) + " pixels)");
+}
+
+// ---- Which reader ------------------------------------------------------------------------
+// Only the reader the file's extension names, when OpenImageIO knows that extension. By default
+// OpenImageIO offers a file its extension's reader refuses to every other plugin in turn: a
+// file named .exr holding PNG bytes was then compared as a PNG (a guess the user never asked
+// for), and an unreadable one cost ~10 ms under ASan in LibRaw's and OpenJPEG's set-up alone
+// (fuzz_oiio: half its time). A file whose extension OpenImageIO does not know (none, .img,
+// .json...) is still identified by its content, as before.
+std::unique_ptr<ImageInput> open_input(const std::string &path)
+{
+    std::string ext = std::filesystem::path(path).extension().string();
+    if (!ext.empty()) ext.erase(0, 1);
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return (char)std::tolower(c); });
+    static const std::map<std::string, std::string> by_ext = [] {
+        std::map<std::string, std::string> m; // extension -> format name
+        for (const auto &f : OIIO::get_extension_map())
+            for (const auto &e : f.second) m.emplace(e, f.first);
+        return m;
+    }();
+    auto it = ext.empty() ? by_ext.end() : by_ext.find(ext);
+    if (it == by_ext.end()) {
+        auto in = ImageInput::open(path);
+        if (!in) fail(path + ": cannot read: " + one_line(OIIO::geterror()));
+        return in;
+    }
+    // A format name, not a file name: create() returns that reader unopened, tries no other.
+    auto in = ImageInput::create(it->second);
+    if (!in) fail(path + ": cannot read: " + one_line(OIIO::geterror()));
+    ImageSpec spec;
+    if (!in->open(path, spec)) {
+        std::string why = one_line(in->geterror());
+        if (why == "unknown error") why = "not a valid " + it->second + " file"; // pnm says nothing
+        fail(path + ": cannot read: " + why + " (read as " + it->second + ", the format its extension ." +
+             ext + " names; no other reader is tried)");
+    }
+    return in;
+}
+
+// ---- PNG chunk pre-check ----------------------------------------------------------------
+// OpenImageIO 2.4's PNG reader leaks its error string whenever libpng asks it for bytes past
+// the end of the file (PngReadCallback builds the message, then libpng's longjmp skips its
+// destructor: fuzz_oiio, tests/fuzz/regressions/oiio/png_truncated_leak.png). So a file with
+// the PNG signature is walked chunk by chunk first (length, type, data, CRC; seeks only, no
+// data read) and refused when a chunk runs past the end or the file ends before IEND: then
+// libpng never reads past the end. Chunk contents are left to libpng.
+void precheck_png_chunks(const std::string &path, const unsigned char *head, size_t n)
+{
+    static const unsigned char kSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (n < 8 || std::memcmp(head, kSig, 8) != 0) return;
+    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return; // OpenImageIO's open says why
+    struct stat st;
+    const long long size = ::fstat(fd, &st) == 0 ? (long long)st.st_size : -1;
+    long long off = 8;
+    std::string bad;
+    for (;;) {
+        unsigned char c[8];
+        if (off + 8 > size || ::pread(fd, c, 8, off) != 8) {
+            bad = "the file ends before its IEND chunk";
+            break;
+        }
+        const long long len = (long long)c[0] << 24 | c[1] << 16 | c[2] << 8 | c[3];
+        if (off + 12 + len > size) {
+            bad = "chunk '" + one_line(std::string(reinterpret_cast<char *>(c + 4), 4)) + "' at byte " +
+                  std::to_string(off) + " declares " + std::to_string(len) + " bytes, past the end (" +
+                  std::to_string(size) + " bytes)";
+            break;
+        }
+        if (!std::memcmp(c + 4, "IEND", 4)) break;
+        off += 12 + len;
+    }
+    ::close(fd);
+    if (!bad.empty()) fail(path + ": cannot read: truncated PNG file: " + bad);
 }
 
 bool is_variance(const std::string &name) { return name.rfind(kVarPrefix, 0) == 0; }
@@ -226,10 +338,12 @@ Raw read_raw(const std::string &path)
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) fail(path + ": no such file");
     if (std::filesystem::is_directory(path, ec)) fail(path + ": is a directory, not an image");
-    precheck_exr_header(path);
-    precheck_webp_header(path);
-    auto in = ImageInput::open(path);
-    if (!in) fail(path + ": cannot read: " + one_line(OIIO::geterror()));
+    unsigned char head[kHeadBytes] = {0};
+    size_t nhead = read_head(path, head);
+    precheck_exr_header(path, head, nhead);
+    precheck_webp_header(path, head, nhead);
+    precheck_png_chunks(path, head, nhead);
+    auto in = open_input(path);
     Raw raw;
     raw.format = in->format_name();
     for (int s = 0; in->seek_subimage(s, 0); s++) {
