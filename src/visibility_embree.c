@@ -12,6 +12,11 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
 
 void pn_embree_free(pn_embree *e) { (void)e; }
 
+void pn_embree_packing_stats(const pn_embree *e, size_t *triangles, size_t *packed, size_t *loose) {
+    (void)e;
+    *triangles = *packed = *loose = 0;
+}
+
 void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, int n, const double *yx,
                                  const double *yy, const double *yz, const int32_t *target, const double *g,
                                  unsigned char *blocked) {
@@ -71,10 +76,20 @@ static inline float bf16_value(uint16_t h) {
 }
 
 /* One Embree geometry: its primIDs map to our primitive indices through ids. */
+/* tri_fast packed into 16 bits: four 4-bit levels into per-geometry tables of rounded-up values
+ * (alpha, beta_0, beta_1, beta_2 from the low nibble up; alpha level ESCAPE: read tri_fast).
+ * Why: the filter read an 8-byte record per candidate from an 800 KB array (100k triangles), a
+ * cache miss that was 40 % of the filter's time in perf; 2 bytes a triangle stay in L2. A level's
+ * value is >= the triangle's own threshold, so the test stays sufficient, only a little looser. */
+#define LEVELS 16
+#define ESCAPE (LEVELS - 1)
 typedef struct geom_desc {
     const pn_embree *e;
     const int32_t *ids;
     const tri_fast *fast; /* triangle geometry only, else NULL */
+    const uint16_t *code; /* parallel to fast */
+    size_t count;         /* primitives */
+    float alpha_tab[LEVELS - 1], beta_tab[LEVELS];
 } geom_desc;
 
 struct pn_embree {
@@ -89,6 +104,7 @@ struct pn_embree {
     unsigned *bit;   /* per primitive: its mask bit, or 0 when it shares a geometry */
     int32_t *ids;    /* primitive indices, grouped by geometry */
     tri_fast *fast;  /* parallel to ids (used for triangle geometries) */
+    uint16_t *code;  /* parallel to ids: fast packed (geom_desc) */
     geom_desc desc[MASKED_MAX + 3];
     int ndesc;
 };
@@ -138,10 +154,9 @@ static inline float hit_f(struct RTCHitN *h, unsigned N, int k, unsigned i) { re
  *     segment ends are >= margin cos >> eps from the plane (intersect.h's end rule).
  * Conservative under FTZ/DAZ: a flushed value only fails a test. Inputs are floats: the
  * products below are exact in double, the sums within 2^-52 (the 1 + 2^-30 factor covers it). */
-static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r, struct RTCHitN *h, unsigned N,
-                        unsigned i) {
-    double alpha = bf16_value(f->alpha);
-    if (!(alpha < 1.0)) return false;
+static bool certain_hit(const query_ctx *q, float alpha, float beta0, float beta1, float beta2, struct RTCRayN *r,
+                        struct RTCHitN *h, unsigned N, unsigned i) {
+    if (!(alpha < 1.0f)) return false;
     double nx = hit_f(h, N, 0, i), ny = hit_f(h, N, 1, i), nz = hit_f(h, N, 2, i);
     double dx = *ray_f(r, N, 4, i), dy = *ray_f(r, N, 5, i), dz = *ray_f(r, N, 6, i);
     double nd = nx * dx + ny * dy + nz * dz, nn = nx * nx + ny * ny + nz * nz, dd = dx * dx + dy * dy + dz * dz;
@@ -149,8 +164,7 @@ static bool certain_hit(const query_ctx *q, const tri_fast *f, struct RTCRayN *r
     double len = sqrt(dd);
     double e = (q->err_abs + q->err_rel * len) * sqrt(nn * dd) / fabs(nd) * (1.0 + 0x1p-30);
     double u = hit_f(h, N, 3, i), v = hit_f(h, N, 4, i);
-    if (!(1.0 - u - v >= alpha + bf16_value(f->beta[0]) * e && u >= alpha + bf16_value(f->beta[1]) * e &&
-          v >= alpha + bf16_value(f->beta[2]) * e))
+    if (!(1.0 - u - v >= alpha + (double)beta0 * e && u >= alpha + (double)beta1 * e && v >= alpha + (double)beta2 * e))
         return false;
     double t = *ray_f(r, N, 8, i), et = T_FACTOR * e;
     return t * len >= et + 4.0 * q->margin && (1.0 - t) * len >= et + q->margin;
@@ -175,7 +189,18 @@ static void occlusion_filter(const struct RTCFilterFunctionNArguments *a) {
                 continue;
             }
         }
-        if (gd->fast && certain_hit(q, &gd->fast[id], a->ray, a->hit, a->N, i)) continue;
+        if (gd->fast) {
+            unsigned c = gd->code[id];
+            float al, b0, b1, b2;
+            if ((c & 15) != ESCAPE) {
+                al = gd->alpha_tab[c & 15], b0 = gd->beta_tab[c >> 4 & 15], b1 = gd->beta_tab[c >> 8 & 15];
+                b2 = gd->beta_tab[c >> 12];
+            } else {
+                const tri_fast *f = &gd->fast[id];
+                al = bf16_value(f->alpha), b0 = bf16_value(f->beta[0]), b1 = bf16_value(f->beta[1]), b2 = bf16_value(f->beta[2]);
+            }
+            if (certain_hit(q, al, b0, b1, b2, a->ray, a->hit, a->N, i)) continue;
+        }
         if (prim < 0) prim = gd->ids[id];
         if (!caller_csr) _mm_setcsr(q->caller_csr), caller_csr = true;
         if (!blocks(q, prim, j)) a->valid[i] = 0;
@@ -277,6 +302,53 @@ static tri_fast tri_fast_of(const pn_vec3 *v, const pn_vec3 n, const float *vf, 
     return r;
 }
 
+static int cmp_float(const void *a, const void *b) {
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+/* n levels from the smallest finite x[] to its 97th percentile (its largest below 34 values),
+ * geometric, rounded up (x sorted). */
+static void level_table(const float *x, size_t count, float *tab, int n) {
+    size_t finite = 0;
+    while (finite < count && x[finite] < INFINITY) ++finite;
+    for (int l = 0; l < n; ++l) tab[l] = -1.0f; /* nothing fits: every triangle escapes */
+    if (finite == 0) return;
+    double lo = fmax(x[0], 0x1p-100), hi = fmax(x[finite - 1 - (finite - 1) * 3 / 100], lo), r = pow(hi / lo, 1.0 / (n - 1));
+    for (int l = 0; l < n - 1; ++l) tab[l] = fmaxf(round_up(lo * pow(r, l)), l ? tab[l - 1] : 0.0f);
+    tab[n - 1] = fmaxf((float)hi, tab[n - 2]); /* hi is a bfloat16 value: exact */
+}
+
+/* The smallest level whose value is >= x, or -1. */
+static int level_of(float x, const float *tab, int n) {
+    for (int l = 0; l < n; ++l)
+        if (tab[l] >= x) return l;
+    return -1;
+}
+
+/* gd->alpha_tab, beta_tab and code[0..count) from gd->fast (geom_desc's packing). */
+static void pack_fast(geom_desc *gd, uint16_t *code, size_t count) {
+    for (size_t i = 0; i < count; ++i) code[i] = ESCAPE;
+    float *a = malloc(4 * count * sizeof *a);
+    if (!a) return; /* every triangle escapes: correct, only slower */
+    for (size_t i = 0; i < count; ++i) {
+        a[i] = bf16_value(gd->fast[i].alpha);
+        for (int j = 0; j < 3; ++j) a[count + 3 * i + j] = bf16_value(gd->fast[i].beta[j]);
+    }
+    qsort(a, count, sizeof *a, cmp_float);
+    qsort(a + count, 3 * count, sizeof *a, cmp_float);
+    level_table(a, count, gd->alpha_tab, LEVELS - 1);
+    level_table(a + count, 3 * count, gd->beta_tab, LEVELS);
+    free(a);
+    for (size_t i = 0; i < count; ++i) {
+        const tri_fast *f = &gd->fast[i];
+        int la = level_of(bf16_value(f->alpha), gd->alpha_tab, LEVELS - 1), lb[3];
+        bool fits = la >= 0;
+        for (int j = 0; j < 3; ++j) fits &= (lb[j] = level_of(bf16_value(f->beta[j]), gd->beta_tab, LEVELS)) >= 0;
+        if (fits) code[i] = (uint16_t)(la | lb[0] << 4 | lb[1] << 8 | lb[2] << 12);
+    }
+}
+
 static enum RTCGeometryType rtc_type(pn_prim_type t) {
     return t == PN_PRIM_TRIANGLE ? RTC_GEOMETRY_TYPE_TRIANGLE
          : t == PN_PRIM_PARALLELOGRAM ? RTC_GEOMETRY_TYPE_QUAD : RTC_GEOMETRY_TYPE_USER;
@@ -288,7 +360,9 @@ static void add_geometry(pn_embree *e, enum RTCGeometryType type, const int32_t 
     geom_desc *gd = &e->desc[e->ndesc++];
     gd->e = e;
     gd->ids = ids;
+    gd->count = count;
     gd->fast = type == RTC_GEOMETRY_TYPE_TRIANGLE ? &e->fast[ids - e->ids] : NULL;
+    gd->code = type == RTC_GEOMETRY_TYPE_TRIANGLE ? &e->code[ids - e->ids] : NULL;
     RTCGeometry geo = rtcNewGeometry(e->dev, type);
     if (!geo) return; /* the device error is checked after the commit */
     if (type == RTC_GEOMETRY_TYPE_USER) {
@@ -315,6 +389,7 @@ static void add_geometry(pn_embree *e, enum RTCGeometryType type, const int32_t 
             e->lmax = fmax(e->lmax, lmax);
             for (int c = 0; c < k; ++c) ib[k * i + c] = (unsigned)(k * i + c);
         }
+        if (k == 3) pack_fast(gd, &e->code[ids - e->ids], count);
         rtcSetGeometryOccludedFilterFunction(geo, occlusion_filter);
     }
     rtcSetGeometryUserData(geo, gd);
@@ -329,8 +404,8 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
     if (n > 0xfffffffu) return pn_error_set(err, PN_EXIT_BAD_INPUT, "too many primitives for Embree: %zu", n);
     pn_embree *e = calloc(1, sizeof *e);
     if (!e || !(e->bit = calloc(n ? n : 1, sizeof *e->bit)) || !(e->ids = malloc((n ? n : 1) * sizeof *e->ids)) ||
-        !(e->fast = malloc((n ? n : 1) * sizeof *e->fast))) {
-        if (e) free(e->bit), free(e->ids);
+        !(e->fast = malloc((n ? n : 1) * sizeof *e->fast)) || !(e->code = malloc((n ? n : 1) * sizeof *e->code))) {
+        if (e) free(e->bit), free(e->ids), free(e->fast);
         free(e);
         return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for the Embree scene (%zu primitives)", n);
     }
@@ -388,6 +463,25 @@ int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *e
     return 0;
 }
 
+void pn_embree_packing_stats(const pn_embree *e, size_t *triangles, size_t *packed, size_t *loose) {
+    *triangles = *packed = *loose = 0;
+    for (int g = 0; g < e->ndesc; ++g) {
+        const geom_desc *gd = &e->desc[g];
+        if (!gd->fast) continue;
+        for (size_t i = 0; i < gd->count; ++i) {
+            unsigned c = gd->code[i];
+            const tri_fast *f = &gd->fast[i];
+            if (!(bf16_value(f->alpha) < 1.0f)) continue; /* never certain: nothing to pack */
+            ++*triangles;
+            if ((c & 15) == ESCAPE) continue;
+            ++*packed;
+            bool ok = gd->alpha_tab[c & 15] >= bf16_value(f->alpha);
+            for (int j = 0; j < 3; ++j) ok &= gd->beta_tab[c >> (4 + 4 * j) & 15] >= bf16_value(f->beta[j]);
+            *loose += !ok;
+        }
+    }
+}
+
 void pn_embree_free(pn_embree *e) {
     if (!e) return;
     if (e->scene) rtcReleaseScene(e->scene);
@@ -396,6 +490,7 @@ void pn_embree_free(pn_embree *e) {
     free(e->bit);
     free(e->ids);
     free(e->fast);
+    free(e->code);
     free(e);
 }
 

@@ -47,6 +47,11 @@ bool pn_embree_available(void);
 int pn_embree_build(const pn_prim *prims, size_t n, pn_embree **out, pn_error *err);
 void pn_embree_free(pn_embree *e);
 
+/* Test hook (visibility_embree.c's packed thresholds): of the triangles that can have certain
+ * hits, how many have packed thresholds, and how many of those are below the triangle's own in
+ * some field (must be 0). */
+void pn_embree_packing_stats(const pn_embree *e, size_t *triangles, size_t *packed, size_t *loose);
+
 /* As pn_world_occluded_segments (world.h). Thread-safe: the scene is shared read-only. */
 void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, int n, const double *yx,
                                  const double *yy, const double *yz, const int32_t *target, const double *g,

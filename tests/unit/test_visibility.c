@@ -463,6 +463,33 @@ static void test_embree_certain_hits(void **st) {
     pn_scene_free(&s);
 }
 
+/* The filter's per-triangle thresholds are packed into 4-bit levels of per-geometry tables
+ * (visibility_embree.c, geom_desc): every packed level must be >= the triangle's own threshold
+ * (else a hit could be taken as certain too early), and most triangles must be packed (else the
+ * packing is useless). test_embree_certain_hits cannot see a looseness of one level: the bounds
+ * have a wide safety factor. Checked on the sliver mesh and the test scene. */
+static void test_embree_packed_thresholds(void **st) {
+    (void)st;
+    if (!pn_embree_available()) skip();
+    pn_scene scenes[2] = {certain_scene(), test_scene()};
+    for (int k = 0; k < 2; ++k) {
+        pn_error err = {0};
+        pn_world *w;
+        assert_int_equal(pn_world_build_ex(&scenes[k], PN_VIS_BRUTE_FORCE, &w, &err), 0);
+        pn_embree *e;
+        assert_int_equal(pn_embree_build(pn_world_prims(w), pn_world_prim_count(w), &e, &err), 0);
+        size_t tris, packed, loose;
+        pn_embree_packing_stats(e, &tris, &packed, &loose);
+        print_message("scene %d: %zu triangles that can be certain, %zu packed, %zu loose\n", k, tris, packed, loose);
+        assert_true(tris > 0);
+        assert_int_equal(loose, 0);
+        assert_true(packed * 10 >= tris * 9);
+        pn_embree_free(e);
+        pn_world_free(w);
+        pn_scene_free(&scenes[k]);
+    }
+}
+
 /* AUTO picks brute force up to 48 primitives and Embree (or the BVH without it) beyond. */
 static void test_auto_choice(void **st) {
     (void)st;
@@ -496,6 +523,7 @@ int main(void) {
         cmocka_unit_test(test_backends_agree),
         cmocka_unit_test(test_render_embree_matches_bvh),
         cmocka_unit_test(test_embree_certain_hits),
+        cmocka_unit_test(test_embree_packed_thresholds),
         cmocka_unit_test(test_auto_choice),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
