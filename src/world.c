@@ -110,6 +110,13 @@ int pn_world_build(const pn_scene *scene, pn_world **out, pn_error *err) {
     return pn_world_build_ex(scene, PN_VIS_AUTO, out, err);
 }
 
+/* n primitives (at least one), 64-byte aligned: a record's first 128 bytes, all that the planar
+ * tests read, are then two cache lines (world.h). */
+static pn_prim *prim_array(size_t n) {
+    size_t bytes = (n ? n : 1) * sizeof(pn_prim);
+    return aligned_alloc(64, (bytes + 63) / 64 * 64);
+}
+
 int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, pn_error *err) {
     *out = NULL;
     if (vis == PN_VIS_EMBREE && !pn_embree_available())
@@ -121,7 +128,7 @@ int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, 
         return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: scene has %zu primitives, limit %d",
                             scene->path ? scene->path : "scene", total, PN_MAX_PRIMITIVES);
     pn_world *w = calloc(1, sizeof *w);
-    if (!w || !(w->prims = malloc((total ? total : 1) * sizeof *w->prims))) {
+    if (!w || !(w->prims = prim_array(total))) {
         free(w);
         return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu primitives", total);
     }
@@ -161,7 +168,7 @@ int pn_world_build_ex(const pn_scene *scene, pn_visibility vis, pn_world **out, 
     if (w->use_bvh) rc = pn_bvh_build(&w->bvh, lo, hi, total, 2, err);
     free(lo);
     free(hi);
-    if (rc || (w->use_bvh && !(w->leaf_prims = malloc(total * sizeof *w->leaf_prims)))) {
+    if (rc || (w->use_bvh && !(w->leaf_prims = prim_array(total)))) {
         if (!rc) pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu primitives", total);
         pn_world_free(w);
         return -1;

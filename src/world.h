@@ -25,9 +25,12 @@ typedef struct pn_prim {
     int32_t tri;   /* triangle index within a mesh, or -1 */
     int32_t id;    /* its own index in pn_world_prims */
     bool visible_to_camera;
+    /* Field order: what the triangle and parallelogram tests read (type, p, n, ua, va, eps) comes
+     * first, in 128 bytes: two cache lines of the 64-byte aligned arrays (world.c), not three; in
+     * a 100k-triangle scene the records of an exact test are mostly cache misses. */
     /* parallelogram: p = origin, a = edge1, b = edge2; triangle: p = v0, a = v1 - v0, b = v2 - v0;
      * disk: p = centre, n = unit normal, r = radius; sphere: p = centre, r = radius */
-    pn_vec3 p, a, b;
+    pn_vec3 p;
     pn_vec3 n;      /* unit geometric normal (front side) for planar primitives */
     /* Planar primitives: the dual basis of (a, b) in the plane, so a point q = p + s a + t b has
      * s = (q - p).ua and t = (q - p).va: the inside test costs two dot products, no division. */
@@ -35,6 +38,7 @@ typedef struct pn_prim {
     /* Distance below which a point counts as lying on the primitive's plane (sphere: surface):
      * a segment that starts or ends there cannot be blocked by it (see intersect.h). */
     double eps;
+    pn_vec3 a, b;
     double r;
     double area;
 } pn_prim;
