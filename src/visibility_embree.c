@@ -75,7 +75,6 @@ static inline float bf16_value(uint16_t h) {
     return x;
 }
 
-/* One Embree geometry: its primIDs map to our primitive indices through ids. */
 /* tri_fast packed into 16 bits: four 4-bit levels into per-geometry tables of rounded-up values
  * (alpha, beta_0, beta_1, beta_2 from the low nibble up; alpha level ESCAPE: read tri_fast).
  * Why: the filter read an 8-byte record per candidate from an 800 KB array (100k triangles), a
@@ -83,6 +82,7 @@ static inline float bf16_value(uint16_t h) {
  * value is >= the triangle's own threshold, so the test stays sufficient, only a little looser. */
 #define LEVELS 16
 #define ESCAPE (LEVELS - 1)
+/* One Embree geometry: its primIDs map to our primitive indices through ids. */
 typedef struct geom_desc {
     const pn_embree *e;
     const int32_t *ids;
@@ -109,6 +109,17 @@ struct pn_embree {
     int ndesc;
 };
 
+/* An uncertain candidate is first accepted tentatively: the ray stops there (as it would when the
+ * double test passes, the usual case), the candidate's record is prefetched, and the double test
+ * runs after the Embree calls, when the record has arrived; it was one cache miss per test, ~85 %
+ * of the test's time in perf. A ray whose tentative candidate fails is traced again with the
+ * tests done at once (`immediate`). The decision is the same: the first pass accepts exactly the
+ * candidates the exact filter would test, and each accept is confirmed or the ray redone. */
+typedef struct tentative {
+    int base;                /* segment index of the chunk's first ray */
+    int32_t prim[CHUNK];     /* per ray of the chunk: the tentative candidate, or -1 */
+} tentative;
+
 /* Per-query data beside Embree's context (Embree hands the context pointer to every callback). */
 typedef struct query_ctx {
     struct RTCIntersectContext rtc; /* first: callbacks cast the context back */
@@ -121,6 +132,8 @@ typedef struct query_ctx {
     double margin;
     double err_abs, err_rel; /* certain_hit: e = (err_abs + err_rel |D|) / cos */
     unsigned caller_csr, embree_csr;
+    bool immediate;  /* no tentative accepts: double tests at once */
+    tentative *tent;
 } query_ctx;
 
 bool pn_embree_available(void) { return true; }
@@ -202,6 +215,12 @@ static void occlusion_filter(const struct RTCFilterFunctionNArguments *a) {
             if (certain_hit(q, al, b0, b1, b2, a->ray, a->hit, a->N, i)) continue;
         }
         if (prim < 0) prim = gd->ids[id];
+        if (!q->immediate) {
+            q->tent->prim[j - (unsigned)q->tent->base] = prim;
+            __builtin_prefetch(&q->prims[prim]);
+            __builtin_prefetch((const char *)&q->prims[prim] + 64);
+            continue;
+        }
         if (!caller_csr) _mm_setcsr(q->caller_csr), caller_csr = true;
         if (!blocks(q, prim, j)) a->valid[i] = 0;
     }
@@ -545,6 +564,24 @@ PN_VECTOR_CLONES static int packet_needs(const struct RTCRay16 *restrict r, cons
     return (unmasked ? FILL_UNMASKED : 0) | (small ? FILL_SMALL : 0);
 }
 
+/* The lanes `valid` of packet r through the scene, then the lanes still unblocked whose masks let
+ * some of the small scene through (fill: packet_needs) through that. */
+static void trace_packet(const pn_embree *e, query_ctx *q, struct RTCRay16 *r, int *valid, int fill,
+                         unsigned small_bits) {
+    int any = 0;
+    for (int l = 0; l < PACKET; ++l) any |= valid[l];
+    if (!any) return;
+    rtcOccluded16(valid, e->scene, &q->rtc, r);
+    if (!(fill & FILL_SMALL)) return;
+    _Alignas(64) int rest[PACKET];
+    any = 0;
+    for (int l = 0; l < PACKET; ++l) {
+        rest[l] = valid[l] & -(r->tfar[l] != -INFINITY) & -((r->mask[l] & small_bits) != 0);
+        any |= rest[l];
+    }
+    if (any) rtcOccluded16(rest, e->small, &q->rtc, r);
+}
+
 void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, int n, const double *yx,
                                  const double *yy, const double *yz, const int32_t *target, const double *g,
                                  unsigned char *blocked) {
@@ -562,6 +599,8 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
     q.embree_csr = q.caller_csr | FTZ_DAZ;
     unsigned self_bit = self >= 0 ? e->bit[self] : 0;
     q.check_ends = !e->masks || (self >= 0 && !self_bit);
+    tentative tent;
+    q.tent = &tent;
     enum { MAXP = CHUNK / PACKET };
     /* mask bits that send a ray through the small scene too (all, when masks are not honoured) */
     unsigned small_bits = !e->small ? 0u : e->masks ? e->small_bits : ~0u;
@@ -590,20 +629,30 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
             fill[k] = packet_needs(&r[k], valid[k], kt, self_bit, small_bits);
             q.check_ends |= (fill[k] & FILL_UNMASKED) != 0;
         }
+        _Alignas(64) float tfar[MAXP][PACKET];
+        for (int k = 0; k < np; ++k) memcpy(tfar[k], r[k].tfar, sizeof tfar[k]);
+        tent.base = base;
+        for (int i = 0; i < CHUNK; ++i) tent.prim[i] = -1;
+        q.immediate = false;
         _mm_setcsr(q.embree_csr);
-        for (int k = 0; k < np; ++k) {
-            rtcOccluded16(valid[k], e->scene, &q.rtc, &r[k]);
-            if (!(fill[k] & FILL_SMALL)) continue;
-            /* the small scene for the lanes still unblocked whose masks let some of it through */
-            _Alignas(64) int rest[PACKET];
-            int any = 0;
-            for (int l = 0; l < PACKET; ++l) {
-                rest[l] = valid[k][l] & -(r[k].tfar[l] != -INFINITY) & -((r[k].mask[l] & small_bits) != 0);
-                any |= rest[l];
-            }
-            if (any) rtcOccluded16(rest, e->small, &q.rtc, &r[k]);
-        }
+        for (int k = 0; k < np; ++k) trace_packet(e, &q, &r[k], valid[k], fill[k], small_bits);
         _mm_setcsr(q.caller_csr);
+        /* the tentative candidates: confirmed, or their rays traced again */
+        _Alignas(64) int redo[MAXP][PACKET];
+        int nredo = 0;
+        memset(redo, 0, sizeof redo);
+        for (int i = 0; i < m; ++i) {
+            int32_t prim = tent.prim[i];
+            if (prim < 0 || r[i / PACKET].tfar[i % PACKET] != -INFINITY || blocks(&q, prim, (unsigned)(base + i))) continue;
+            r[i / PACKET].tfar[i % PACKET] = tfar[i / PACKET][i % PACKET];
+            redo[i / PACKET][i % PACKET] = -1, ++nredo;
+        }
+        if (nredo) {
+            q.immediate = true;
+            _mm_setcsr(q.embree_csr);
+            for (int k = 0; k < np; ++k) trace_packet(e, &q, &r[k], redo[k], fill[k], small_bits);
+            _mm_setcsr(q.caller_csr);
+        }
         for (int k = 0; k < np; ++k) {
             int s0 = base + k * PACKET, cnt = n - s0 < PACKET ? n - s0 : PACKET;
             for (int l = 0; l < cnt; ++l) blocked[s0 + l] = (unsigned char)((valid[k][l] != 0) & (r[k].tfar[l] == -INFINITY));
