@@ -277,6 +277,27 @@ void precheck_png_chunks(const std::string &path, const unsigned char *head, siz
 
 bool is_variance(const std::string &name) { return name.rfind(kVarPrefix, 0) == 0; }
 
+// Uncompressed pixels are stored whole, so they cannot need more bytes than the file has. A
+// 328-byte TIFF declaring 190 x 770 x 244 uncompressed channels was read "successfully" by
+// OpenImageIO (2 CPU-s, 400 MB in the Release build, a timeout under ASan; fuzz_oiio,
+// tests/fuzz/regressions/oiio/tiff_244ch_truncated.tif): such a file is truncated, refused
+// before reading. Sizes at the stored bit depth (a 1-bit TIFF mask is 1/8 of its uint8 size).
+void check_stored_size(const std::string &path, const ImageSpec &spec)
+{
+    if (spec.get_string_attribute("compression") != "none") return;
+    if (spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 6) return; // YCbCr: subsampled
+    std::error_code ec;
+    const auto have = std::filesystem::file_size(path, ec);
+    if (ec) return;
+    const int bits = spec.get_int_attribute("oiio:BitsPerSample", 0);
+    const long long npix = (long long)spec.width * spec.height;
+    const long long need = bits > 0 ? (npix * spec.nchannels * bits + 7) / 8 : npix * (long long)spec.pixel_bytes(true);
+    if (need > (long long)have)
+        fail(path + ": cannot read: truncated file: " + std::to_string(spec.width) + "x" +
+             std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) + " uncompressed pixels need " +
+             std::to_string(need) + " bytes, the file has " + std::to_string(have));
+}
+
 // Every channel of every subimage (EXR parts) that has the size of the first, as float.
 struct Raw {
     int width = 0, height = 0;
@@ -365,6 +386,7 @@ Raw read_raw(const std::string &path)
         if (nval > kMaxValues)
             fail(path + ": image too large (" + std::to_string(spec.width) + "x" +
                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) + ")");
+        check_stored_size(path, spec);
         if (s == 0) {
             raw.width = spec.width;
             raw.height = spec.height;
