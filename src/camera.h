@@ -17,7 +17,20 @@ typedef struct pn_camera_frame {
 } pn_camera_frame;
 
 void pn_camera_frame_init(pn_camera_frame *f, const pn_camera *cam, const pn_film *film);
-/* The ray through film position (px, py) in pixel units; dir is unit length. */
-void pn_camera_ray(const pn_camera_frame *f, double px, double py, pn_vec3 *org, pn_vec3 *dir);
+/* The ray through film position (px, py) in pixel units; dir is unit length. Inline, so a loop
+ * over a row of film positions vectorises (eye_rows.h). */
+static inline void pn_camera_ray(const pn_camera_frame *f, double px, double py, pn_vec3 *org, pn_vec3 *dir) {
+    /* (sx, sy) in [-1, 1]: -1 at the left / bottom edge of the view. Row 0 is the top. */
+    double sx = 2.0 * px / f->width - 1.0;
+    double sy = 1.0 - 2.0 * py / f->height;
+    pn_vec3 offset = pn_add(pn_scale(f->right, sx * f->half_w), pn_scale(f->up, sy * f->half_h));
+    if (f->type == PN_CAMERA_ORTHOGRAPHIC) {
+        *org = pn_add(f->eye, offset);
+        *dir = f->forward;
+    } else {
+        *org = f->eye;
+        *dir = pn_normalize(pn_add(f->forward, offset));
+    }
+}
 
 #endif

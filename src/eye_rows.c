@@ -65,3 +65,26 @@ PN_VECTOR_CLONES bool pn_eye_row_intersect(const pn_world *w, int n, const doubl
     }
     return true;
 }
+
+/* The row's rays for a camera of one type, a compile-time constant in a local copy of the
+ * frame: pn_camera_ray's type test is then known, and the loop has no branch. The orthographic
+ * loop vectorises; the perspective one does not (the square root's errno path is a branch
+ * without -fno-math-errno), which costs no more than the calls it replaces. */
+static inline __attribute__((always_inline)) void row_rays(pn_camera_frame fr, const pn_camera_type type, int n,
+                                                           const double *restrict px, const double *restrict py,
+                                                           double *restrict ox, double *restrict oy,
+                                                           double *restrict oz, double *restrict dx,
+                                                           double *restrict dy, double *restrict dz) {
+    fr.type = type;
+    for (int k = 0; k < n; ++k) {
+        pn_vec3 o, d;
+        pn_camera_ray(&fr, px[k], py[k], &o, &d);
+        ox[k] = o.x, oy[k] = o.y, oz[k] = o.z, dx[k] = d.x, dy[k] = d.y, dz[k] = d.z;
+    }
+}
+
+PN_VECTOR_CLONES void pn_eye_row_rays(const pn_camera_frame *f, int n, const double *px, const double *py,
+                                      double *ox, double *oy, double *oz, double *dx, double *dy, double *dz) {
+    if (f->type == PN_CAMERA_ORTHOGRAPHIC) row_rays(*f, PN_CAMERA_ORTHOGRAPHIC, n, px, py, ox, oy, oz, dx, dy, dz);
+    else row_rays(*f, PN_CAMERA_PERSPECTIVE, n, px, py, ox, oy, oz, dx, dy, dz);
+}

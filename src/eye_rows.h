@@ -15,9 +15,16 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "camera.h"
 #include "world.h"
 
 #define PN_EYE_ROW_MAX 16 /* rays per call: a tile row (render.h PN_RENDER_TILE) */
+
+/* The camera rays through film positions (px[k], py[k]), k < n: pn_camera_ray's values, in one
+ * loop per camera type (orthographic: vectorised; its divisions per ray were a dependent chain
+ * at the head of every pixel). */
+void pn_eye_row_rays(const pn_camera_frame *f, int n, const double *px, const double *py, double *ox, double *oy,
+                     double *oz, double *dx, double *dy, double *dz);
 
 /* Camera rays k < n (n <= PN_EYE_ROW_MAX), origins o and directions d as coordinate arrays.
  * Returns false (and does nothing) when the world's first hits go through its BVH: the caller

@@ -160,11 +160,7 @@ static void eye_find(job *jb, double px, double py, eye_hit *eh, tile_counts *tc
 static void eye_find_row(job *jb, int n, const double *px, const double *py, eye_hit *eh, tile_counts *tc) {
     double ox[TILE], oy[TILE], oz[TILE], dx[TILE], dy[TILE], dz[TILE], t[TILE];
     int32_t prim[TILE];
-    for (int k = 0; k < n; ++k) {
-        pn_vec3 org, dir;
-        pn_camera_ray(&jb->cam, px[k], py[k], &org, &dir);
-        ox[k] = org.x, oy[k] = org.y, oz[k] = org.z, dx[k] = dir.x, dy[k] = dir.y, dz[k] = dir.z;
-    }
+    pn_eye_row_rays(&jb->cam, n, px, py, ox, oy, oz, dx, dy, dz);
     tc->eye += (uint64_t)n;
     const pn_world *w = jb->it->world;
     bool row = pn_eye_row_intersect(w, n, ox, oy, oz, dx, dy, dz, t, prim);

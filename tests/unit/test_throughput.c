@@ -320,6 +320,42 @@ static void test_eye_rows_match(void **st) {
     pn_scene_free(&s);
 }
 
+/* pn_eye_row_rays (eye_rows.h) gives pn_camera_ray's origins and directions bit for bit, for
+ * both camera types and rows of every length up to PN_EYE_ROW_MAX (film positions anywhere on a
+ * non-square film, pixel centres and random jitter). */
+static void test_eye_row_rays_match(void **st) {
+    (void)st;
+    pn_rng r = pn_rng_make(pn_rng_key(43, 2, 3));
+    long differ = 0, total = 0;
+    for (int type = 0; type < 2; ++type) {
+        pn_camera cam = {0};
+        cam.type = type ? PN_CAMERA_PERSPECTIVE : PN_CAMERA_ORTHOGRAPHIC;
+        cam.eye = pn_v3(0.3, -2.0, 5.0), cam.look_at = pn_v3(0.1, 0.2, 0.0), cam.up = pn_v3(0.0, 0.0, 1.0);
+        cam.width = 3.0, cam.height = 2.0, cam.fov_y = 40.0;
+        pn_film film = {.width = 97, .height = 61};
+        pn_camera_frame f;
+        pn_camera_frame_init(&f, &cam, &film);
+        for (int row = 0; row < 500; ++row) {
+            int n = 1 + row % PN_EYE_ROW_MAX;
+            double px[PN_EYE_ROW_MAX], py[PN_EYE_ROW_MAX], o[3][PN_EYE_ROW_MAX], d[3][PN_EYE_ROW_MAX];
+            for (int k = 0; k < n; ++k) {
+                px[k] = (row % 3 == 0) ? (int)(97 * pn_rng_next(&r)) + 0.5 : 97.0 * pn_rng_next(&r);
+                py[k] = (row % 3 == 0) ? (int)(61 * pn_rng_next(&r)) + 0.5 : 61.0 * pn_rng_next(&r);
+            }
+            pn_eye_row_rays(&f, n, px, py, o[0], o[1], o[2], d[0], d[1], d[2]);
+            for (int k = 0; k < n; ++k) {
+                pn_vec3 org, dir;
+                pn_camera_ray(&f, px[k], py[k], &org, &dir);
+                const double mine[6] = {o[0][k], o[1][k], o[2][k], d[0][k], d[1][k], d[2][k]};
+                const double ref[6] = {org.x, org.y, org.z, dir.x, dir.y, dir.z};
+                differ += memcmp(mine, ref, sizeof mine) != 0;
+                ++total;
+            }
+        }
+    }
+    if (differ) fail_msg("row and ray-by-ray camera rays differ on %ld of %ld rays", differ, total);
+}
+
 /* Lanes: the same bits however the samples are split into calls (multiples of the lane count),
  * and the right mean and variance (two-pass reference, relative 1e-12). */
 static void test_lanes(void **st) {
@@ -454,6 +490,7 @@ int main(void) {
         cmocka_unit_test(test_pattern_halves),
         cmocka_unit_test(test_fan_matches_exact),
         cmocka_unit_test(test_eye_rows_match),
+        cmocka_unit_test(test_eye_row_rays_match),
         cmocka_unit_test(test_block_size_independent),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
