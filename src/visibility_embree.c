@@ -117,7 +117,9 @@ struct pn_embree {
  * candidates the exact filter would test, and each accept is confirmed or the ray redone. */
 typedef struct tentative {
     int base;                /* segment index of the chunk's first ray */
-    int32_t prim[CHUNK];     /* per ray of the chunk: the tentative candidate, or -1 */
+    int n;                   /* entries: (ray of the chunk, candidate), CHUNK at most */
+    int ray[CHUNK];
+    int32_t prim[CHUNK];
 } tentative;
 
 /* Per-query data beside Embree's context (Embree hands the context pointer to every callback). */
@@ -215,8 +217,9 @@ static void occlusion_filter(const struct RTCFilterFunctionNArguments *a) {
             if (certain_hit(q, al, b0, b1, b2, a->ray, a->hit, a->N, i)) continue;
         }
         if (prim < 0) prim = gd->ids[id];
-        if (!q->immediate) {
-            q->tent->prim[j - (unsigned)q->tent->base] = prim;
+        if (!q->immediate && q->tent->n < CHUNK) {
+            q->tent->ray[q->tent->n] = (int)j - q->tent->base;
+            q->tent->prim[q->tent->n++] = prim;
             __builtin_prefetch(&q->prims[prim]);
             __builtin_prefetch((const char *)&q->prims[prim] + 64);
             continue;
@@ -631,8 +634,7 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
         }
         _Alignas(64) float tfar[MAXP][PACKET];
         for (int k = 0; k < np; ++k) memcpy(tfar[k], r[k].tfar, sizeof tfar[k]);
-        tent.base = base;
-        for (int i = 0; i < CHUNK; ++i) tent.prim[i] = -1;
+        tent.base = base, tent.n = 0;
         q.immediate = false;
         _mm_setcsr(q.embree_csr);
         for (int k = 0; k < np; ++k) trace_packet(e, &q, &r[k], valid[k], fill[k], small_bits);
@@ -640,10 +642,10 @@ void pn_embree_occluded_segments(const pn_embree *e, pn_vec3 org, int32_t self, 
         /* the tentative candidates: confirmed, or their rays traced again */
         _Alignas(64) int redo[MAXP][PACKET];
         int nredo = 0;
-        memset(redo, 0, sizeof redo);
-        for (int i = 0; i < m; ++i) {
-            int32_t prim = tent.prim[i];
-            if (prim < 0 || r[i / PACKET].tfar[i % PACKET] != -INFINITY || blocks(&q, prim, (unsigned)(base + i))) continue;
+        for (int c = 0; c < tent.n; ++c) {
+            int i = tent.ray[c];
+            if (r[i / PACKET].tfar[i % PACKET] != -INFINITY || blocks(&q, tent.prim[c], (unsigned)(base + i))) continue;
+            if (!nredo) memset(redo, 0, sizeof redo);
             r[i / PACKET].tfar[i % PACKET] = tfar[i / PACKET][i % PACKET];
             redo[i / PACKET][i % PACKET] = -1, ++nredo;
         }
