@@ -354,7 +354,14 @@ bool read_pixels(ImageInput &in, int s, const ImageSpec &spec, std::vector<float
     return true;
 }
 
-Raw read_raw(const std::string &path)
+int find(const Raw &raw, const std::string &name);
+std::vector<std::string> color_names(const Raw &raw, const std::string &path);
+
+// colour_rule (read_image): a file whose parts read so far already hold R, G, B and more than
+// 4 colour channels is refused before its pixels are read, with color_names' own message (it
+// would refuse it after reading them all: a 179-byte TIFF declaring 512 x 770 x 244 channels
+// cost 3 CPU-s, a timeout under ASan; fuzz_oiio, regressions/oiio/tiff_244ch_codec1025.tif).
+Raw read_raw(const std::string &path, bool colour_rule = false)
 {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) fail(path + ": no such file");
@@ -392,6 +399,13 @@ Raw read_raw(const std::string &path)
             raw.height = spec.height;
         } else if (spec.width != raw.width || spec.height != raw.height) {
             continue; // a part of another size is not a layer of this image
+        }
+        if (colour_rule) {
+            Raw seen;
+            seen.names = raw.names;
+            seen.names.insert(seen.names.end(), spec.channelnames.begin(), spec.channelnames.end());
+            if (find(seen, "R") >= 0 && find(seen, "G") >= 0 && find(seen, "B") >= 0)
+                color_names(seen, path); // throws when more than 4
         }
         std::vector<float> px;
         if (!read_pixels(*in, s, spec, px))
@@ -484,7 +498,7 @@ void check_finite(const Plane &p, const std::string &what, int nthreads)
 
 Image read_image(const std::string &path)
 {
-    Raw raw = read_raw(path);
+    Raw raw = read_raw(path, true);
     Image img;
     img.path = path;
     img.format = raw.format;
