@@ -208,6 +208,23 @@ void precheck_webp_header(const std::string &path, const unsigned char *b, size_
 // for), and an unreadable one cost ~10 ms under ASan in LibRaw's and OpenJPEG's set-up alone
 // (fuzz_oiio: half its time). A file whose extension OpenImageIO does not know (none, .img,
 // .json...) is still identified by its content, as before.
+//
+// Every reader is opened with "oiio:RawColor" = 1: a TIFF in a non-RGB colour model (CMYK,
+// "separated") is read as stored instead of converted to RGB. OpenImageIO 2.4's conversion
+// assumes four separated channels and overruns its buffers on files with other counts or bit
+// depths (upstream: OpenImageIO issue 5315, a heap overflow in TIFFInput::bit_convert for tiled
+// CMYK below 8 bits; fuzz_oiio met separated TIFFs of 5-273 channels). Such a file then has no
+// R, G, B channels and color_names refuses it, one line, exit 2; RGB files read the same.
+const ImageSpec &raw_color_config()
+{
+    static const ImageSpec config = [] {
+        ImageSpec c;
+        c.attribute("oiio:RawColor", 1);
+        return c;
+    }();
+    return config;
+}
+
 std::unique_ptr<ImageInput> open_input(const std::string &path)
 {
     std::string ext = std::filesystem::path(path).extension().string();
@@ -221,7 +238,7 @@ std::unique_ptr<ImageInput> open_input(const std::string &path)
     }();
     auto it = ext.empty() ? by_ext.end() : by_ext.find(ext);
     if (it == by_ext.end()) {
-        auto in = ImageInput::open(path);
+        auto in = ImageInput::open(path, &raw_color_config());
         if (!in) fail(path + ": cannot read: " + one_line(OIIO::geterror()));
         return in;
     }
@@ -229,7 +246,7 @@ std::unique_ptr<ImageInput> open_input(const std::string &path)
     auto in = ImageInput::create(it->second);
     if (!in) fail(path + ": cannot read: " + one_line(OIIO::geterror()));
     ImageSpec spec;
-    if (!in->open(path, spec)) {
+    if (!in->open(path, spec, raw_color_config())) {
         std::string why = one_line(in->geterror());
         if (why == "unknown error") why = "not a valid " + it->second + " file"; // pnm says nothing
         fail(path + ": cannot read: " + why + " (read as " + it->second + ", the format its extension ." +
