@@ -43,10 +43,10 @@ static inline bool prim_dark_from(const pn_prim *p, bool two_sided, pn_vec3 x) {
 }
 
 /* The Jacobian spread bound of one primitive from x without preparing it (solid_angle.h); 1
- * where the primitive is dark from x; infinity where the area kernel is not the cheaper one: spheres (the cone sampler is cheap) and
- * a lone triangle (the block sampler serves it in ~20 ns a sample, the area kernel's general
- * path takes ~40: triangle_square, docs/sampling.md s.3). A mesh's triangles are eligible: the
- * solid-angle path prepares them per sample. */
+ * where the primitive is dark from x; infinity where the area kernel is not the cheaper one:
+ * spheres (the cone sampler is cheap) and a lone triangle (the block sampler serves it in ~20 ns
+ * a sample, the area kernel's general path takes ~40: triangle_square, docs/sampling.md s.3). A
+ * mesh's triangles are eligible: the solid-angle path prepares them per sample. */
 static inline double prim_jacobian_ratio(const pn_prim *p, bool mesh, bool two_sided, pn_vec3 x) {
     if (prim_dark_from(p, two_sided, x)) return 1.0;
     switch (p->type) {

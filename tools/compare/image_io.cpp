@@ -210,10 +210,10 @@ void precheck_webp_header(const std::string &path, const unsigned char *b, size_
 // .json...) is still identified by its content, as before.
 //
 // Every reader is opened with "oiio:RawColor" = 1: a TIFF in a non-RGB colour model (CMYK,
-// "separated") is read as stored instead of converted to RGB. OpenImageIO 2.4's conversion
-// assumes four separated channels and overruns its buffers on files with other counts or bit
-// depths (upstream: OpenImageIO issue 5315, a heap overflow in TIFFInput::bit_convert for tiled
-// CMYK below 8 bits; fuzz_oiio met separated TIFFs of 5-273 channels). Such a file then has no
+// "separated") is read as stored instead of converted to RGB. OpenImageIO's conversion path has
+// an open heap overflow (upstream issue 5315: TIFFInput::bit_convert, tiled CMYK below 8 bits),
+// and fuzz_oiio met separated TIFFs of 5-273 channels; it is the suspect (unproven) for the
+// heap corruption that stopped fuzz_oiio runs (docs/hardening.md). Such a file then has no
 // R, G, B channels and color_names refuses it, one line, exit 2; RGB files read the same.
 const ImageSpec &raw_color_config()
 {
