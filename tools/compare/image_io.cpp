@@ -171,7 +171,7 @@ bool webp_bitstream_size(const unsigned char *p, size_t n, size_t chunk, long lo
     return false;
 }
 
-constexpr long long kMaxWebpPixels = 1LL << 24;
+constexpr long long kMaxWebpPixels = 1LL << 22;
 
 void precheck_webp_header(const std::string &path, const unsigned char *b, size_t n)
 {
@@ -193,8 +193,11 @@ void precheck_webp_header(const std::string &path, const unsigned char *b, size_
     // Within the film limits, OpenImageIO still decodes the whole canvas as 8-bit RGBA and
     // premultiplies it before our banded read can fail on missing data: a 34-byte VP8L header
     // declaring 4610 x 14337 cost 3 CPU-s and 386 MB in the Release build, over 12 s under
-    // ASan (fuzz_oiio; tests/fuzz/regressions/oiio/webp_4610x14337_slow.webp). So a WebP
-    // (an 8-bit format, never a render's output) is refused beyond 16 Mpixel: 64 MiB of canvas.
+    // ASan (fuzz_oiio; tests/fuzz/regressions/oiio/webp_4610x14337_slow.webp). A 217-byte
+    // VP8L declaring 13826 x 1025 (14 Mpixel, inside the first limit of 16 Mpixel) decodes in
+    // full: 3.1 s and 500 MB in the Release build, over 10 s under ASan
+    // (webp_13826x1025_slow.webp). So a WebP (an 8-bit format, never a render's output) is
+    // refused beyond 4 Mpixel (2048 x 2048; 16 MiB of canvas).
     if (w * h > kMaxWebpPixels)
         fail(path + ": WebP canvas too large (" + std::to_string(w) + "x" + std::to_string(h) +
              "; OpenImageIO decodes a WebP whole before any check: at most " +
