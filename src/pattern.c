@@ -39,12 +39,9 @@ pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
         return pn_v2(wrap01((i + 0.5) / g->nx + g->shift.x), wrap01((j + 0.5) / g->ny + g->shift.y));
     }
     case PN_PATTERN_STRATIFIED: {
-        int i = k % g->nx, j = k / g->nx;
-        /* Times the reciprocal cell count, as in pn_pattern_fill (a multiply, not a division). */
-        uint64_t b = pn_rng_bits(g->key, (uint64_t)k);
-        double x = (i + pn_rng_hi32(b)) * g->inv_nx;
-        double y = (j + pn_rng_lo32(b)) * g->inv_ny;
-        return pn_v2(x < 1.0 ? x : PN_ONE_MINUS_EPSILON, y < 1.0 ? y : PN_ONE_MINUS_EPSILON);
+        double x, y;
+        pn_pattern_stratified_at((double)k, pn_rng_input(g->key, (uint64_t)k), g->nx, g->inv_nx, g->inv_ny, &x, &y);
+        return pn_v2(x, y);
     }
     case PN_PATTERN_HALTON: return pn_halton_2d((uint64_t)k, (uint64_t)g->count, g->key);
     case PN_PATTERN_SOBOL: return pn_sobol_2d((uint64_t)k, (uint64_t)g->count, g->key);
@@ -69,22 +66,10 @@ PN_VECTOR_CLONES void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, do
         }
         break;
     case PN_PATTERN_STRATIFIED: {
-        /* Cell (k mod nx, k div nx) in double arithmetic, exact for k < 2^52, so the loop has no
-         * integer division and vectorises; the values equal pn_pattern_point's. Cells are
-         * scaled by the reciprocals, not divided: a division costs the vector units ~10x a
-         * multiply. */
         const double nx = g->nx, inv_nx = g->inv_nx, inv_ny = g->inv_ny;
         uint64_t z = pn_rng_input(g->key, (uint64_t)k0); /* counter k, one output per point */
-        for (int j = 0; j < n; ++j, z += PN_RNG_GAMMA) {
-            double kd = (double)(k0 + j);
-            double r = floor((kd + 0.5) * inv_nx);
-            double i = kd - r * nx;
-            uint64_t b = pn_mix64(z);
-            double x = (i + pn_rng_hi32(b)) * inv_nx;
-            double y = (r + pn_rng_lo32(b)) * inv_ny;
-            ux[j] = x < 1.0 ? x : PN_ONE_MINUS_EPSILON;
-            uy[j] = y < 1.0 ? y : PN_ONE_MINUS_EPSILON;
-        }
+        for (int j = 0; j < n; ++j, z += PN_RNG_GAMMA)
+            pn_pattern_stratified_at((double)(k0 + j), z, nx, inv_nx, inv_ny, &ux[j], &uy[j]);
         break;
     }
     default:

@@ -19,8 +19,10 @@
 #ifndef PN_PATTERN_H
 #define PN_PATTERN_H
 
+#include <math.h>
 #include <stdint.h>
 
+#include "rng.h"
 #include "sampling.h"
 #include "scene.h"
 
@@ -48,6 +50,22 @@ pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k);
 /* Points k0 .. k0+n-1 into ux[], uy[] (structure of arrays, for the block estimators): exactly
  * the values pn_pattern_point gives, one loop per kind so the compiler can vectorise it. */
 void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, double *ux, double *uy);
+/* Stratified point k, given as kd = (double)k and the mixer input z = pn_rng_input(key, k):
+ * its cell (k mod nx, k div nx) in double arithmetic, exact for k < 2^52, so a loop over k has
+ * no integer division and vectorises, scaled by the reciprocals instead of divided (a division
+ * costs the vector units ~10x a multiply). The one formula of pn_pattern_point and
+ * pn_pattern_fill, which had each their own copy. */
+static inline void pn_pattern_stratified_at(double kd, uint64_t z, double nx, double inv_nx, double inv_ny,
+                                            double *ux, double *uy) {
+    double r = floor((kd + 0.5) * inv_nx);
+    double i = kd - r * nx;
+    uint64_t b = pn_mix64(z);
+    double x = (i + pn_rng_hi32(b)) * inv_nx;
+    double y = (r + pn_rng_lo32(b)) * inv_ny;
+    *ux = x < 1.0 ? x : PN_ONE_MINUS_EPSILON;
+    *uy = y < 1.0 ? y : PN_ONE_MINUS_EPSILON;
+}
+
 /* The grid shape used for `count` points: nx = largest divisor of count not above sqrt(count). */
 void pn_pattern_grid_shape(int count, int *nx, int *ny);
 
