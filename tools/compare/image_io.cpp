@@ -319,11 +319,46 @@ void check_stored_size(const std::string &path, const ImageSpec &spec)
 }
 
 // Every channel of every subimage (EXR parts) that has the size of the first, as float.
+// The pixels of one part, grown band by band as they are read (memory follows the data actually
+// read, never the declared size alone): new elements are not zeroed (the conversion writes each
+// right after; a std::vector's resize value-initialised them, 15 % of reading a large image)
+// and growth moves the contents with one memcpy, the capacity doubling up to the declared size.
+class FloatBuf {
+public:
+    void resize(size_t n, size_t limit)
+    {
+        if (n > cap_) {
+            size_t cap = std::max(n, std::min(2 * cap_, limit));
+            std::unique_ptr<float[]> q(new float[cap]);
+            if (n_) std::memcpy(q.get(), p_.get(), n_ * sizeof(float));
+            p_ = std::move(q);
+            cap_ = cap;
+        }
+        n_ = n;
+    }
+    float *data() { return p_.get(); }
+    const float *data() const { return p_.get(); }
+    float operator[](size_t i) const { return p_[i]; }
+
+private:
+    std::unique_ptr<float[]> p_;
+    size_t n_ = 0, cap_ = 0;
+};
+
+// The parts read (subimages of the image's size), each interleaved as stored; channel i of the
+// image is channel offset[i] of part part[i]. Channels are gathered from here once, into the
+// planes compare uses (no per-channel copy in between).
 struct Raw {
     int width = 0, height = 0;
     std::vector<std::string> names;
-    std::vector<std::vector<float>> chan; // one vector per channel
+    std::vector<FloatBuf> parts;
+    std::vector<int> stride;     // channels of each part
+    std::vector<int> part, offset; // per channel
     std::string format;
+    float at(int channel, size_t pixel) const
+    {
+        return parts[part[channel]][pixel * stride[part[channel]] + offset[channel]];
+    }
 };
 
 // Reads all channels of subimage s as float: band by band (whole scanlines; whole tile rows
@@ -333,7 +368,7 @@ struct Raw {
 // 3x2 image; and read_image sizes the output for the declared image before reading a byte, so
 // a few hundred bytes declaring 8000 x 8000 cost hundreds of MB before failing. Here memory
 // grows with the data actually read: a file with a missing band fails at that band.
-bool read_pixels(ImageInput &in, int s, const ImageSpec &spec, std::vector<float> &px)
+bool read_pixels(ImageInput &in, int s, const ImageSpec &spec, FloatBuf &px)
 {
     const int nch = spec.nchannels;
     const size_t row = (size_t)spec.width * (size_t)nch;      // floats per scanline
@@ -354,7 +389,7 @@ bool read_pixels(ImageInput &in, int s, const ImageSpec &spec, std::vector<float
                       : in.read_scanlines(s, 0, spec.y + y0, spec.y + y1, spec.z, 0, nch, TypeDesc::UNKNOWN,
                                           raw.data());
         if (!ok) return false;
-        px.resize((size_t)y1 * row);
+        px.resize((size_t)y1 * row, (size_t)spec.height * row);
         float *dst = px.data() + (size_t)y0 * row;
         const size_t nval = (size_t)(y1 - y0) * row;
         if (spec.channelformats.empty()) {
@@ -427,16 +462,16 @@ Raw read_raw(const std::string &path, bool colour_rule = false)
             if (find(seen, "R") >= 0 && find(seen, "G") >= 0 && find(seen, "B") >= 0)
                 color_names(seen, path); // throws when more than 4
         }
-        std::vector<float> px;
+        FloatBuf px;
         if (!read_pixels(*in, s, spec, px))
             fail(path + ": cannot read pixels: " + one_line(in->geterror()));
-        long npix = (long)spec.width * spec.height;
         for (int c = 0; c < spec.nchannels; c++) {
-            std::vector<float> ch((size_t)npix);
-            for (long i = 0; i < npix; i++) ch[i] = px[(size_t)i * spec.nchannels + c];
             raw.names.push_back(spec.channelnames[c]);
-            raw.chan.push_back(std::move(ch));
+            raw.part.push_back((int)raw.parts.size());
+            raw.offset.push_back(c);
         }
+        raw.parts.push_back(std::move(px));
+        raw.stride.push_back(spec.nchannels);
     }
     return raw;
 }
@@ -448,18 +483,30 @@ int find(const Raw &raw, const std::string &name)
     return -1;
 }
 
+// The fuzz build instruments every comparison for coverage; this copy loop's only comparison
+// is its counter, whose callback cost 27 % of reading a large image under fuzz_oiio.
+#if defined(__clang__)
+#define PN_NO_COVERAGE __attribute__((no_sanitize("coverage")))
+#else
+#define PN_NO_COVERAGE
+#endif
+
 // Interleaves the named channels of raw (all must exist) into a Plane.
-Plane gather(const Raw &raw, const std::vector<int> &idx, const std::vector<std::string> &names)
+PN_NO_COVERAGE Plane gather(const Raw &raw, const std::vector<int> &idx, const std::vector<std::string> &names)
 {
     Plane p;
     p.width = raw.width;
     p.height = raw.height;
     p.nchan = (int)idx.size();
     p.names = names;
-    long npix = (long)p.width * p.height;
-    p.px.resize((size_t)npix * p.nchan);
-    for (long i = 0; i < npix; i++)
-        for (int c = 0; c < p.nchan; c++) p.px[(size_t)i * p.nchan + c] = raw.chan[idx[c]][i];
+    const size_t npix = (size_t)p.width * (size_t)p.height;
+    p.px.resize(npix * (size_t)p.nchan);
+    for (int c = 0; c < p.nchan; c++) {
+        const int part = raw.part[idx[c]], from = raw.offset[idx[c]], stride = raw.stride[part];
+        const float *src = raw.parts[part].data() + from;
+        float *dst = p.px.data() + c;
+        for (size_t i = 0; i < npix; i++) dst[i * (size_t)p.nchan] = src[i * (size_t)stride];
+    }
     return p;
 }
 
@@ -569,9 +616,9 @@ std::vector<unsigned char> read_mask(const std::string &path, int width, int hei
         fail(path + ": mask is " + std::to_string(raw.width) + "x" + std::to_string(raw.height) +
              ", the images are " + std::to_string(width) + "x" + std::to_string(height));
     std::vector<unsigned char> mask((size_t)width * height, 0);
-    for (const auto &ch : raw.chan)
+    for (size_t c = 0; c < raw.names.size(); c++)
         for (size_t i = 0; i < mask.size(); i++)
-            if (ch[i] != 0.0f) mask[i] = 1;
+            if (raw.at((int)c, i) != 0.0f) mask[i] = 1;
     return mask;
 }
 
