@@ -6,8 +6,8 @@
 
 Each case of the table is one class of bad input: files to create, a command, the exit status
 it must end with and a regular expression its error message must match. A case passes when
-  - the exit status is the expected one (a run longer than its timeout, 60 s by default, fails:
-    bad input must be refused, not worked on);
+  - the exit status is the expected one (a run longer than its timeout, 60 s by default, or
+    over its `cpu_limit` CPU seconds, fails: bad input must be refused, not worked on);
   - stderr is exactly one non-empty line (the "one-line error" contract) matching the regex;
   - the command left nothing behind in the case's scratch directory: no output, no temp file
     (except paths the case lists in `leaves`).
@@ -22,10 +22,13 @@ command, the message actually printed and the exit status. The default run check
 document lists exactly the table's classes (so the two cannot drift apart).
 """
 import argparse
+import math
 import os
 import re
+import resource
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -39,7 +42,7 @@ BEGIN, END = "<!-- badinput:begin -->", "<!-- badinput:end -->"
 class Case:
     def __init__(self, d, index):
         unknown = set(d) - {"class", "files", "setup", "run", "status", "message", "leaves",
-                            "requires", "known_bug", "timeout"}
+                            "requires", "known_bug", "timeout", "cpu_limit"}
         if unknown:
             raise ValueError("case %d: unknown keys %s" % (index, sorted(unknown)))
         for k in ("class", "run", "status", "message"):
@@ -57,6 +60,11 @@ class Case:
         # PN_TIMEOUT_SCALE: tools/sanitize.sh sets it for the ASan build, whose binaries start
         # and run 3-5x slower; a limit is about this build's speed, not the wall clock's.
         self.timeout = float(d.get("timeout", 60)) * float(os.environ.get("PN_TIMEOUT_SCALE", "1"))
+        # cpu_limit: CPU seconds the command may use (RLIMIT_CPU, same scale), for a row whose
+        # point is that bad input is refused before the expensive work: unlike the wall-clock
+        # timeout it does not stretch with the machine's load, so it can be tight.
+        self.cpu_limit = (math.ceil(float(d["cpu_limit"]) * float(os.environ.get("PN_TIMEOUT_SCALE", "1")))
+                          if "cpu_limit" in d else None)
         re.compile(self.message)
 
 
@@ -127,8 +135,11 @@ def run_case(case, args, work):
         argv[0] = os.path.join(args.bin, argv[0])
     t0 = time.monotonic()
     try:
+        limit = case.cpu_limit
         r = subprocess.run(argv, cwd=tmp, env=penv, stdin=subprocess.DEVNULL,
-                           capture_output=True, timeout=case.timeout)
+                           capture_output=True, timeout=case.timeout,
+                           preexec_fn=(lambda: resource.setrlimit(resource.RLIMIT_CPU, (limit, limit + 1)))
+                           if limit else None)
     except subprocess.TimeoutExpired:
         return "fail", "no answer within %g s" % case.timeout, "", None
     secs = time.monotonic() - t0
@@ -136,7 +147,9 @@ def run_case(case, args, work):
     lines = [l for l in err.split("\n") if l.strip()]
     msg = lines[0] if len(lines) == 1 else err.strip().replace("\n", " | ")
     problems = []
-    if r.returncode != case.status:
+    if r.returncode == -signal.SIGXCPU:
+        problems.append("over its CPU limit of %d s (SIGXCPU)" % case.cpu_limit)
+    elif r.returncode != case.status:
         problems.append("exit %d, want %d" % (r.returncode, case.status))
     if len(lines) != 1:
         problems.append("stderr has %d lines, want 1" % len(lines))
