@@ -219,15 +219,27 @@ PY
     bad "SIG$sig partial test: the render did not start"; wait "$rpid"
   fi
 done
-# A second signal gives up at once: no output.
-if start_render dbl --spp 16384 --shadow-rays 1024 --partial-on-interrupt; then
-  kill -INT "$rpid"; sleep 0.3; kill -INT "$rpid"; wait "$rpid"; rc=$?
+# A second signal gives up at once: no output. The first signal must find the threads inside
+# their first tiles (which take minutes here), so that the render is still finishing them when
+# the second arrives: a first signal that came before any tile was claimed ends the render at
+# once with a 0-tile partial image (seen under ASan in CI). So the first signal waits a moment
+# after the start, and an attempt whose render has already ended is repeated with a longer wait.
+dbl_done=false
+for wait_s in 0.5 1 2; do
+  rm -f "$T"/dbl.*
+  if ! start_render dbl --spp 16384 --shadow-rays 1024 --partial-on-interrupt; then
+    bad "second-signal test: the render did not start"; wait "$rpid"; dbl_done=true; break
+  fi
+  sleep "$wait_s"; kill -INT "$rpid"; sleep 0.3
+  if ! kill -INT "$rpid" 2>/dev/null; then wait "$rpid"; continue; fi # it had already ended
+  wait "$rpid"; rc=$?
   [ "$rc" -eq 130 ] && grep -q "second signal: stopped at once, incomplete output files removed" "$T/dbl.err" &&
     [ -z "$(ls -A "$T" | grep 'dbl\.\(exr\|json\)')" ] && ok ||
     bad "second signal: exit $rc, $(cat "$T/dbl.err"), files: $(ls -A "$T" | grep dbl)"
-else
-  bad "second-signal test: the render did not start"; wait "$rpid"
-fi
+  dbl_done=true
+  break
+done
+$dbl_done || bad "second-signal test: the render ended before its second signal in 3 attempts: $(cat "$T/dbl.err")"
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
