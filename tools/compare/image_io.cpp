@@ -449,6 +449,15 @@ Raw read_raw(const std::string &path, bool colour_rule = false)
             fail(path + ": image too large (" + std::to_string(spec.width) + "x" +
                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) + ")");
         check_stored_size(path, spec);
+        // OpenImageIO 2.4's TIFF reader frees a pointer it does not own (an address inside or
+        // past the caller's pixel buffer) when it reads a MinIsWhite TIFF of 3 channels: ASan's
+        // "attempting free on address which was not malloc()-ed", silent heap corruption in a
+        // Release build (fuzz_oiio, session 5; tests/fuzz/regressions/oiio/tiff_miniswhite_3x512.tif,
+        // likely the writer behind the allocator check of sessions 4-5). MinIsWhite is a
+        // grey-scale convention no render uses, so such a file is refused before its pixels.
+        if (raw.format == "tiff" && spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 0)
+            fail(path + ": a MinIsWhite TIFF (PhotometricInterpretation 0) is not read: OpenImageIO 2.4 frees "
+                        "memory it does not own on such files");
         if (s == 0) {
             raw.width = spec.width;
             raw.height = spec.height;
