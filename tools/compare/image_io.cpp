@@ -318,7 +318,6 @@ void check_stored_size(const std::string &path, const ImageSpec &spec)
              std::to_string(need) + " bytes, the file has " + std::to_string(have));
 }
 
-// Every channel of every subimage (EXR parts) that has the size of the first, as float.
 // The pixels of one part, grown band by band as they are read (memory follows the data actually
 // read, never the declared size alone): new elements are not zeroed (the conversion writes each
 // right after; a std::vector's resize value-initialised them, 15 % of reading a large image)
@@ -345,7 +344,8 @@ private:
     size_t n_ = 0, cap_ = 0;
 };
 
-// The parts read (subimages of the image's size), each interleaved as stored; channel i of the
+// Every channel of every subimage (EXR parts) that has the size of the first, as float: the
+// parts read (subimages of the image's size), each interleaved as stored; channel i of the
 // image is channel offset[i] of part part[i]. Channels are gathered from here once, into the
 // planes compare uses (no per-channel copy in between).
 struct Raw {
