@@ -28,6 +28,11 @@ function(pn_fuzz_target exe target)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tools/compare)
     # penumbra_core for OpenEXRCore (image_io.cpp pre-checks EXR headers with it)
     target_link_libraries(${exe} PRIVATE PkgConfig::PN_FUZZ_OIIO penumbra_core)
+    # WebP canvases beyond 64 Kpixel (256 x 256) refused by the header pre-check, not 4 Mpixel:
+    # OpenImageIO decodes a WebP whole, ~0.24 us a pixel under ASan, and tiny inputs declaring
+    # Mpixel canvases took most of the fuzzer's time. The product's limit is tested by
+    # tests/badinput (rows 115 and 119); the pre-check's code path is the same.
+    target_compile_definitions(${exe} PRIVATE PN_WEBP_MAX_PIXELS=65536)
   else()
     add_executable(${exe} ${PN_FUZZ_DIR}/fuzz_${target}.c ${ARGN})
     target_link_libraries(${exe} PRIVATE penumbra_core)

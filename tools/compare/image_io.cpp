@@ -171,7 +171,14 @@ bool webp_bitstream_size(const unsigned char *p, size_t n, size_t chunk, long lo
     return false;
 }
 
-constexpr long long kMaxWebpPixels = 1LL << 22;
+// The fuzz targets build this file with a lower limit (PN_WEBP_MAX_PIXELS, tests/cmake/fuzz.cmake),
+// as libwebp's own fuzzers skip canvases beyond a pixel limit (kFuzzPxLimit): a 20-byte VP8L
+// declaring 1-4 Mpixel decodes in full in 0.2-0.7 s under ASan, and the fuzzer kept mutating
+// a dozen such inputs, which cut fuzz_oiio from ~2500 to ~200 executions a second.
+#ifndef PN_WEBP_MAX_PIXELS
+#define PN_WEBP_MAX_PIXELS (1LL << 22)
+#endif
+constexpr long long kMaxWebpPixels = PN_WEBP_MAX_PIXELS;
 
 void precheck_webp_header(const std::string &path, const unsigned char *b, size_t n)
 {
