@@ -23,7 +23,8 @@ endif()
 # pn_fuzz_target(EXE TARGET [EXTRA_SOURCES...]): an executable of one fuzz target's code.
 function(pn_fuzz_target exe target)
   if(target STREQUAL "oiio")
-    add_executable(${exe} ${PN_FUZZ_DIR}/fuzz_oiio.cpp ${PROJECT_SOURCE_DIR}/tools/compare/image_io.cpp ${ARGN})
+    add_executable(${exe} ${PN_FUZZ_DIR}/fuzz_oiio.cpp ${PROJECT_SOURCE_DIR}/tools/compare/image_io.cpp
+                   ${PROJECT_SOURCE_DIR}/tools/compare/png_quiet.cpp ${ARGN})
     set_target_properties(${exe} PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tools/compare)
     # penumbra_core for OpenEXRCore (image_io.cpp pre-checks EXR headers with it)
@@ -59,7 +60,8 @@ endforeach()
 # the data, not the declared size: fuzz_oiio); this test holds its values to OpenImageIO's own
 # whole-image read, bit for bit, on every layout that path treats differently.
 if(oiio IN_LIST PN_FUZZ_TARGETS)
-  add_executable(read_agreement ${PN_FUZZ_DIR}/read_agreement.cpp ${PROJECT_SOURCE_DIR}/tools/compare/image_io.cpp)
+  add_executable(read_agreement ${PN_FUZZ_DIR}/read_agreement.cpp ${PROJECT_SOURCE_DIR}/tools/compare/image_io.cpp
+                 ${PROJECT_SOURCE_DIR}/tools/compare/png_quiet.cpp)
   set_target_properties(read_agreement PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
   target_include_directories(read_agreement PRIVATE ${PROJECT_SOURCE_DIR}/tools/compare)
   target_link_libraries(read_agreement PRIVATE PkgConfig::PN_FUZZ_OIIO penumbra_core)

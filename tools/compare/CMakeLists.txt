@@ -16,6 +16,6 @@ add_library(pn_compare_gates STATIC cmp_stats.c cmp_gates.c cmp_pov.c)
 target_include_directories(pn_compare_gates PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pn_compare_gates PUBLIC penumbra_core m)
 
-add_executable(penumbra-compare main.cpp cli.cpp image_io.cpp report.cpp strip.cpp)
+add_executable(penumbra-compare main.cpp cli.cpp image_io.cpp png_quiet.cpp report.cpp strip.cpp)
 target_link_libraries(penumbra-compare PRIVATE pn_compare_gates PkgConfig::OIIO PkgConfig::JANSSON)
 set_target_properties(penumbra-compare PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
