@@ -10,6 +10,8 @@
 # allocation > 1 GiB) is saved under
 # DIR/artifacts/<target>/ and printed with its stack; copy the input to
 # tests/fuzz/regressions/<target>/ so the default suite replays it (docs/hardening.md).
+# PN_FUZZ_RING=DIR (a tmpfs such as /dev/shm/ring) makes fuzz_oiio keep its last 8192 inputs
+# there, for a stop whose cause is an earlier input (tests/fuzz/replay_ring.sh replays them).
 # Prints one line per target: executions, seconds, executions/s, corpus size, crashes.
 # Exit: 0 no crash, 1 a crash, 2 bad usage or a failed build, 77 clang/libFuzzer unavailable.
 set -uo pipefail

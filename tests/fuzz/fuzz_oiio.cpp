@@ -54,6 +54,28 @@ static std::string scratch_path(int ext)
     return std::string(dir ? dir : "/tmp") + "/pn_fuzz_oiio_" + std::to_string(getpid()) + "." + kExt[ext];
 }
 
+// PN_FUZZ_RING=DIR: input n is written to DIR/<n, 10 digits>.<ext> instead of the scratch
+// file, read from there and kept; input n - 8192 is deleted. A heap corruption that only a
+// later input trips over (ASan's allocator check, sessions 4-5) leaves no artifact of its
+// writer; with the ring, the last 8192 inputs replay in order in one process
+// (tests/fuzz/replay_ring.sh), which is how the MinIsWhite TIFF was found (docs/hardening.md,
+// finding 12). DIR should be a tmpfs: on ext4 each close after a rewrite flushed the file
+// (session 6, with a copying shim: ~1650 inputs/s against ~3300).
+static std::string ring_path(const char *dir, int ext)
+{
+    static unsigned long n = 0;
+    static signed char old_ext[8192]; // input n - 8192's extension + 1; 0: none
+    char name[48];
+    unsigned long k = n % 8192;
+    if (old_ext[k]) {
+        snprintf(name, sizeof name, "/%010lu.%s", n - 8192, kExt[old_ext[k] - 1]);
+        unlink((std::string(dir) + name).c_str());
+    }
+    old_ext[k] = (signed char)(ext + 1);
+    snprintf(name, sizeof name, "/%010lu.%s", n++, kExt[ext]);
+    return std::string(dir) + name;
+}
+
 static void write_file(const std::string &path, const unsigned char *data, size_t size)
 {
     FILE *f = fopen(path.c_str(), "wb");
@@ -72,7 +94,9 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char *data, size_t size)
         for (int e = 0; e < kNumExt; e++) paths[e] = scratch_path(e);
         once = true;
     }
-    const std::string &path = paths[pick_extension(data, size)];
+    static const char *ring = getenv("PN_FUZZ_RING");
+    int ext = pick_extension(data, size);
+    const std::string path = ring ? ring_path(ring, ext) : paths[ext];
     write_file(path, data, size);
     try {
         pn::Image img = pn::read_image(path);
@@ -88,6 +112,6 @@ extern "C" int LLVMFuzzerTestOneInput(const unsigned char *data, size_t size)
     } catch (const pn::InputError &e) {
         pn_fuzz_check_message(e.msg.c_str(), path.c_str());
     }
-    unlink(path.c_str());
+    if (!ring) unlink(path.c_str());
     return 0;
 }
