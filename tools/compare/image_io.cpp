@@ -419,10 +419,14 @@ bool read_pixels(ImageInput &in, int s, const ImageSpec &spec, FloatBuf &px)
 int find(const Raw &raw, const std::string &name);
 std::vector<std::string> color_names(const Raw &raw, const std::string &path);
 
-// colour_rule (read_image): a file whose parts read so far already hold R, G, B and more than
-// 4 colour channels is refused before its pixels are read, with color_names' own message (it
-// would refuse it after reading them all: a 179-byte TIFF declaring 512 x 770 x 244 channels
-// cost 3 CPU-s, a timeout under ASan; fuzz_oiio, regressions/oiio/tiff_244ch_codec1025.tif).
+// Every part's header is checked, and the parts that are layers of the image (the first part's
+// size) are chosen, before any pixel is read. colour_rule (read_image): color_names' refusals
+// (no R, G, B; more than 4 colour channels) come then too, from the chosen parts' channel
+// names, instead of after reading every pixel: a 179-byte TIFF declaring 512 x 770 x 244
+// channels cost 3 CPU-s (tests/fuzz/regressions/oiio/tiff_244ch_codec1025.tif), and a
+// 179-byte one-channel TIFF declaring 11522 x 893 cost 1.8 s and 191 MB in the Release build,
+// 5.5 s under ASan, only to be refused for having no R, G, B (tiff_grey_11522x893_slow.tif;
+// both found by fuzz_oiio).
 Raw read_raw(const std::string &path, bool colour_rule = false)
 {
     std::error_code ec;
@@ -436,6 +440,7 @@ Raw read_raw(const std::string &path, bool colour_rule = false)
     auto in = open_input(path);
     Raw raw;
     raw.format = in->format_name();
+    std::vector<int> layers; // the subimages read, in file order
     for (int s = 0; in->seek_subimage(s, 0); s++) {
         const ImageSpec spec = in->spec();
         if (spec.deep) fail(path + ": deep images are not supported");
@@ -471,23 +476,22 @@ Raw read_raw(const std::string &path, bool colour_rule = false)
         } else if (spec.width != raw.width || spec.height != raw.height) {
             continue; // a part of another size is not a layer of this image
         }
-        if (colour_rule) {
-            Raw seen;
-            seen.names = raw.names;
-            seen.names.insert(seen.names.end(), spec.channelnames.begin(), spec.channelnames.end());
-            if (find(seen, "R") >= 0 && find(seen, "G") >= 0 && find(seen, "B") >= 0)
-                color_names(seen, path); // throws when more than 4
+        for (int c = 0; c < spec.nchannels; c++) {
+            raw.names.push_back(spec.channelnames[c]);
+            raw.part.push_back((int)layers.size());
+            raw.offset.push_back(c);
         }
+        raw.stride.push_back(spec.nchannels);
+        layers.push_back(s);
+    }
+    if (colour_rule) color_names(raw, path); // throws: no R, G, B, or more than 4
+    for (int s : layers) {
+        if (!in->seek_subimage(s, 0)) fail(path + ": cannot read pixels: " + one_line(in->geterror()));
+        const ImageSpec spec = in->spec();
         FloatBuf px;
         if (!read_pixels(*in, s, spec, px))
             fail(path + ": cannot read pixels: " + one_line(in->geterror()));
-        for (int c = 0; c < spec.nchannels; c++) {
-            raw.names.push_back(spec.channelnames[c]);
-            raw.part.push_back((int)raw.parts.size());
-            raw.offset.push_back(c);
-        }
         raw.parts.push_back(std::move(px));
-        raw.stride.push_back(spec.nchannels);
     }
     return raw;
 }
