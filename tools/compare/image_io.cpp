@@ -30,7 +30,14 @@ namespace {
 // be 64 GiB); the hardening issue may lower this to a --max-memory budget.
 constexpr long long kMaxValues = 1LL << 31;
 constexpr int kMaxSide = 16384;             // PN_MAX_FILM_DIM
-constexpr long long kMaxPixels = 1LL << 26; // PN_MAX_FILM_PIXELS
+// The fuzz targets build this file with a lower pixel limit (PN_MAX_READ_PIXELS,
+// tests/cmake/fuzz.cmake): a few hundred bytes of TIFF can declare, and decode to, tens of
+// Mpixel (strips sharing one deflated strip), ~0.5 s a Mpixel under ASan, and the fuzzer
+// then spends its time there (session 6: ~100 inputs/s).
+#ifndef PN_MAX_READ_PIXELS
+#define PN_MAX_READ_PIXELS (1LL << 26) // PN_MAX_FILM_PIXELS
+#endif
+constexpr long long kMaxPixels = PN_MAX_READ_PIXELS;
 
 // Messages embed names read from the file (channel names, attribute values), which may hold
 // line breaks: a PNG signature in a channel name split a message in two (fuzz_oiio,
