@@ -460,10 +460,12 @@ Raw read_raw(const std::string &path, bool colour_rule = false)
                  "\", written after an interrupt): refusing to compare it");
         if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
             fail(path + ": empty image");
-        long long nval = (long long)spec.width * spec.height * spec.nchannels;
         // The renderer's film limits (scene.h): no render is larger, and a 43-byte WebP file
         // declaring 7681 x 14457 x 4 made us allocate 1.7 GB (fuzz_oiio; regressions/oiio/).
+        // Checked before the value count is formed: a PFM declaring 2147483647 x 2147483647
+        // x 3 overflowed it (UBSan; regressions/oiio/pfm_2147483647_overflow.pfm).
         check_film_limits(path, spec.width, spec.height);
+        long long nval = (long long)spec.width * spec.height * spec.nchannels;
         if (nval > kMaxValues)
             fail(path + ": image too large (" + std::to_string(spec.width) + "x" +
                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) + ")");
