@@ -33,10 +33,10 @@ function(pn_fuzz_target exe target)
     # OpenImageIO decodes a WebP whole, ~0.24 us a pixel under ASan, and tiny inputs declaring
     # Mpixel canvases took most of the fuzzer's time. The product's limit is tested by
     # tests/badinput (rows 115 and 119); the pre-check's code path is the same.
-    # Likewise every image beyond 256 Kpixel (512 x 512) is refused by the film-limit check, not
+    # Likewise every image beyond 64 Kpixel (256 x 256) is refused by the film-limit check, not
     # beyond 64 Mpixel: a tiny TIFF whose strips share one deflated strip decodes to tens of
     # Mpixel (~0.5 s a Mpixel under ASan). The product's limit is tested by tests/badinput.
-    target_compile_definitions(${exe} PRIVATE PN_WEBP_MAX_PIXELS=65536 PN_MAX_READ_PIXELS=262144)
+    target_compile_definitions(${exe} PRIVATE PN_WEBP_MAX_PIXELS=65536 PN_MAX_READ_PIXELS=65536)
   else()
     add_executable(${exe} ${PN_FUZZ_DIR}/fuzz_${target}.c ${ARGN})
     target_link_libraries(${exe} PRIVATE penumbra_core)
