@@ -101,3 +101,17 @@ void pn_integrator_sample(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t
     default: cnt->rays += pn_integrator_sample_area(it, x, n, self, pattern, select_key, scale, acc); break;
     }
 }
+
+void pn_integrator_sample_points(const pn_integrator *it, int m, const pn_shade_point *pts,
+                                 const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc,
+                                 pn_sample_counts *cnt) {
+    if (!it->bias.text && pn_integrator_area_points_apply(it)) {
+        cnt->rays += pn_integrator_sample_area_points(it, m, pts, pattern, randomise, acc);
+        return;
+    }
+    for (int i = 0; i < m; ++i) {
+        pn_pattern_gen g = *pattern;
+        pn_pattern_rekey(&g, pts[i].shadow_key, randomise);
+        pn_integrator_sample(it, pts[i].x, pts[i].n, pts[i].self, &g, pts[i].select_key, pts[i].scale, &acc[i], cnt);
+    }
+}

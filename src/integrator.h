@@ -75,4 +75,21 @@ void pn_integrator_sample(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t
                           const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
                           pn_accum3 *acc, pn_sample_counts *cnt);
 
+/* A shading point of pn_integrator_sample_points: the arguments of one pn_integrator_sample
+ * call (scale points to its 3 factors), its pattern key given separately. */
+typedef struct pn_shade_point {
+    pn_vec3 x, n;
+    int32_t self;
+    uint64_t shadow_key, select_key;
+    const double *scale;
+} pn_shade_point;
+
+/* pn_integrator_sample for m shading points (e.g. the pixels of a tile row): point i takes
+ * *pattern rekeyed to pts[i].shadow_key (pn_pattern_rekey with `randomise`) and adds into
+ * acc[i]. The same bits as m calls; the estimator's fast case (area sampling of one Lambertian
+ * parallelogram light, brute-force visibility) is evaluated stage by stage across the points,
+ * so their setup and the pattern's cells are shared and the core overlaps the points' chains. */
+void pn_integrator_sample_points(const pn_integrator *it, int m, const pn_shade_point *pts,
+                                 const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc,
+                                 pn_sample_counts *cnt);
 #endif

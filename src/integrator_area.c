@@ -22,12 +22,17 @@ typedef struct area_pass {
  * linear in (u, v): a sample's weight is cx c / r^4 with one constant c, and no 3D point is
  * stored. Returns false when the pass is not of that kind; *c <= 0 when x sees the light's
  * back (every weight 0). */
+static inline const pn_prim *fan_light(const pn_integrator *it, const pn_light_info *li) {
+    if (!li || li->nprims != 1 || li->light->emission != PN_EMISSION_LAMBERTIAN || it->bias.drop_light_cos)
+        return NULL;
+    const pn_prim *p = &pn_world_prims(it->world)[li->first_prim];
+    return p->type == PN_PRIM_PARALLELOGRAM ? p : NULL;
+}
+
 static inline __attribute__((always_inline)) bool area_fan(const pn_integrator *it, const area_pass *pass, pn_vec3 x, pn_fan *fan, double *c) {
     const pn_light_info *li = pass->li;
-    if (!li || li->nprims != 1 || li->light->emission != PN_EMISSION_LAMBERTIAN || it->bias.drop_light_cos)
-        return false;
-    const pn_prim *p = &pn_world_prims(it->world)[li->first_prim];
-    if (p->type != PN_PRIM_PARALLELOGRAM) return false;
+    const pn_prim *p = fan_light(it, li);
+    if (!p) return false;
     fan->o = p->p, fan->e1 = p->a, fan->e2 = p->b, fan->target = li->first_prim;
     fan->s0 = fan->t0 = 0.0, fan->s1 = fan->t1 = 1.0; /* pattern points lie in [0,1)^2 */
     double cy = pn_dot(p->n, pn_sub(x, p->p));
@@ -177,4 +182,116 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
         pn_lanes3_merge_into(&lanes, acc);
     }
     return (uint64_t)pattern->count * (uint64_t)npass;
+}
+
+/* Many shading points, the fast case only: one light (so one pass, the scalar accumulation)
+ * whose samples form a fan, brute-force visibility. Stage by stage across the points: each
+ * point's fan constants and its occluders' forms (the culled ones dropped) once, then per block
+ * of samples the stratified cells once for all points, then each point's pattern points,
+ * weights, occlusion and lanes, then the points' sums. Per point these are the operations of
+ * pn_integrator_sample_area, in the same order (test_throughput, golden_exact): only the
+ * bookkeeping between them is shared, and the points' independent chains interleave. */
+bool pn_integrator_area_points_apply(const pn_integrator *it) {
+    return it->s.light_sampling == PN_LS_AREA && it->lights.n == 1 && fan_light(it, &it->lights.info[0]) &&
+           pn_world_visibility(it->world) == PN_VIS_BRUTE_FORCE;
+}
+
+enum { POINTS = PN_FAN_POINTS, POOL = 4 * POINTS }; /* points per stage pass; forms kept: 4 a point */
+
+typedef struct fan_point {
+    double c;       /* the weights' factor; <= 0: x sees the light's back, every weight 0 */
+    int occ0, nocc; /* its occluders' forms pool[occ0 .. occ0+nocc-1]; nocc < 0: pn_occlude_fan */
+    pn_lanes lanes;
+    double k; /* the lanes' shift: the point's first weight */
+} fan_point;
+
+/* The occluder forms of the live points (c > 0) that survive culling, into the pool, each
+ * primitive's for all points in one call; a point whose forms do not fit (or any point, when
+ * a sphere needs the general test) gets nocc = -1: it uses pn_occlude_fan, which decides
+ * alike. */
+static void keep_occluders(const pn_world *w, int m, const pn_shade_point *pts, const pn_fan *fan,
+                           pn_fan_occluder *pool, fan_point *fp) {
+    const pn_prim *prims = pn_world_prims(w);
+    size_t np = pn_world_prim_count(w);
+    double px[POINTS], py[POINTS], pz[POINTS];
+    for (int i = 0; i < m; ++i) px[i] = pts[i].x.x, py[i] = pts[i].x.y, pz[i] = pts[i].x.z;
+    bool sphere = false;
+    for (size_t j = 0; j < np; ++j) sphere |= prims[j].type == PN_PRIM_SPHERE;
+    int count[POINTS] = {0};
+    pn_fan_occluder *mine[POINTS];
+    for (int i = 0; i < m; ++i) mine[i] = pool + i * (POOL / POINTS);
+    for (size_t j = 0; j < np && !sphere; ++j) {
+        if ((int32_t)j == fan->target) continue;
+        pn_fan_forms fo;
+        pn_fan_occluder_forms(&prims[j], fan, m, px, py, pz, &fo);
+        for (int i = 0; i < m; ++i) {
+            if (!fo.keep[i] || (int32_t)j == pts[i].self || !(fp[i].c > 0.0)) continue;
+            if (count[i] < POOL / POINTS) pn_fan_forms_get(&fo, i, &mine[i][count[i]]);
+            ++count[i];
+        }
+    }
+    for (int i = 0; i < m; ++i) {
+        fp[i].occ0 = i * (POOL / POINTS);
+        fp[i].nocc = sphere || count[i] > POOL / POINTS ? -1 : count[i];
+    }
+}
+
+PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, const pn_shade_point *pts,
+                                                const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc) {
+    const area_pass pass = {&it->lights.info[0], 1.0};
+    const bool stratified = pattern->kind == PN_PATTERN_STRATIFIED;
+    pn_fan fan = {0}; /* set by area_fan, the same for every point (the light's) */
+    fan_point fp[POINTS];
+    pn_fan_occluder pool[POOL];
+    for (int i = 0; i < m; ++i) {
+        area_fan(it, &pass, pts[i].x, &fan, &fp[i].c);
+        pn_lanes_reset(&fp[i].lanes);
+        fp[i].k = 0.0;
+    }
+    keep_occluders(it->world, m, pts, &fan, pool, fp);
+    const double nx = pattern->nx, inv_nx = pattern->inv_nx, inv_ny = pattern->inv_ny;
+    double col[PN_BLOCK], row[PN_BLOCK], ux[PN_BLOCK], uy[PN_BLOCK], w[PN_BLOCK];
+    for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
+        int nb = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
+        if (stratified)
+            for (int j = 0; j < nb; ++j) pn_pattern_stratified_cell((double)(k0 + j), nx, inv_nx, &col[j], &row[j]);
+        for (int i = 0; i < m; ++i) {
+            fan_point *f = &fp[i];
+            /* Its weights are all 0 (pass_weights): adding them to zero lanes with shift 0
+             * leaves the lanes as they are. */
+            if (!(f->c > 0.0)) continue;
+            if (stratified) {
+                uint64_t z = pn_rng_input(pts[i].shadow_key, (uint64_t)k0);
+                for (int j = 0; j < nb; ++j, z += PN_RNG_GAMMA)
+                    pn_pattern_stratified_jitter(col[j], row[j], z, inv_nx, inv_ny, &ux[j], &uy[j]);
+            } else {
+                pn_pattern_gen g = *pattern;
+                pn_pattern_rekey(&g, pts[i].shadow_key, randomise);
+                pn_pattern_fill(&g, k0, nb, ux, uy);
+            }
+            fan_weights(&fan, pts[i].x, pts[i].n, f->c, nb, ux, uy, w);
+            if (f->nocc < 0) pn_occlude_fan(it->world, pts[i].x, pts[i].self, &fan, nb, ux, uy, w);
+            else
+                for (int o = 0; o < f->nocc; ++o) pn_fan_occluder_apply(&pool[f->occ0 + o], nb, ux, uy, w);
+            if (k0 == 0) f->k = w[0];
+            pn_lanes_add(&f->lanes, w, nb, f->k);
+        }
+    }
+    const double *L = it->lights.info[0].light->radiance;
+    for (int i = 0; i < m; ++i) {
+        double s1, s2, k3[3], s13[3], s23[3];
+        pn_lanes_total(&fp[i].lanes, &s1, &s2);
+        for (int c = 0; c < 3; ++c) {
+            double a = L[c] * pts[i].scale[c];
+            k3[c] = a * fp[i].k, s13[c] = a * s1, s23[c] = a * a * s2;
+        }
+        pn_accum3_add_sums(&acc[i], (uint64_t)pattern->count, k3, s13, s23);
+    }
+}
+
+uint64_t pn_integrator_sample_area_points(const pn_integrator *it, int m, const pn_shade_point *pts,
+                                          const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc) {
+    for (int i0 = 0; i0 < m; i0 += POINTS)
+        sample_area_points(it, m - i0 < POINTS ? m - i0 : POINTS, pts + i0, pattern, randomise, acc + i0);
+    return (uint64_t)pattern->count * (uint64_t)m;
 }

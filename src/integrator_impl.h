@@ -10,6 +10,12 @@
 uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
                                    const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
                                    pn_accum3 *acc);
+/* The fast case of pn_integrator_sample_points: whether it applies (no planted bias is
+ * checked here), and the kernel, for any m (the same bits as pn_integrator_sample_area per point).
+ * Returns the shadow rays cast. */
+bool pn_integrator_area_points_apply(const pn_integrator *it);
+uint64_t pn_integrator_sample_area_points(const pn_integrator *it, int m, const pn_shade_point *pts,
+                                          const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc);
 /* Adds its rays and fallbacks to *cnt. */
 void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
                                  const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],

@@ -53,17 +53,27 @@ void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, double *ux, double 
 /* Stratified point k, given as kd = (double)k and the mixer input z = pn_rng_input(key, k):
  * its cell (k mod nx, k div nx) in double arithmetic, exact for k < 2^52, so a loop over k has
  * no integer division and vectorises, scaled by the reciprocals instead of divided (a division
- * costs the vector units ~10x a multiply). The one formula of pn_pattern_point and
- * pn_pattern_fill, which had each their own copy. */
-static inline void pn_pattern_stratified_at(double kd, uint64_t z, double nx, double inv_nx, double inv_ny,
-                                            double *ux, double *uy) {
+ * costs the vector units ~10x a multiply). The one formula of pn_pattern_point, pn_pattern_fill
+ * and the many-point kernel (integrator_area.c), in two parts: the cell, which depends only on
+ * k (that kernel computes it once for all its points), and the jitter in it from the key. */
+static inline void pn_pattern_stratified_cell(double kd, double nx, double inv_nx, double *col, double *row) {
     double r = floor((kd + 0.5) * inv_nx);
-    double i = kd - r * nx;
+    *row = r;
+    *col = kd - r * nx;
+}
+static inline void pn_pattern_stratified_jitter(double col, double row, uint64_t z, double inv_nx, double inv_ny,
+                                                double *ux, double *uy) {
     uint64_t b = pn_mix64(z);
-    double x = (i + pn_rng_hi32(b)) * inv_nx;
-    double y = (r + pn_rng_lo32(b)) * inv_ny;
+    double x = (col + pn_rng_hi32(b)) * inv_nx;
+    double y = (row + pn_rng_lo32(b)) * inv_ny;
     *ux = x < 1.0 ? x : PN_ONE_MINUS_EPSILON;
     *uy = y < 1.0 ? y : PN_ONE_MINUS_EPSILON;
+}
+static inline void pn_pattern_stratified_at(double kd, uint64_t z, double nx, double inv_nx, double inv_ny,
+                                            double *ux, double *uy) {
+    double col, row;
+    pn_pattern_stratified_cell(kd, nx, inv_nx, &col, &row);
+    pn_pattern_stratified_jitter(col, row, z, inv_nx, inv_ny, ux, uy);
 }
 
 /* The grid shape used for `count` points: nx = largest divisor of count not above sqrt(count). */

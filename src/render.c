@@ -247,8 +247,29 @@ static void render_row_spp1(job *jb, int i0, int i1, int j, tile_counts *tc) {
         }
     }
     eye_find_row(jb, n, px, py, eh, tc);
-    for (int k = 0; k < n; ++k)
-        eye_samples(jb, p0 + (uint64_t)k, 0, (shade_keys){shadow[k], select[k]}, &eh[k], &acc[k], tc);
+    /* The row's shading points in one call (integrator.h: the fast case goes stage by stage
+     * across them), each with the keys and arguments eye_samples would give it. */
+    pn_shade_point pts[TILE];
+    int at[TILE], m = 0;
+    for (int k = 0; k < n; ++k) {
+        pn_accum3_reset(&acc[k]);
+        if (eh[k].shading) {
+            pts[m] = (pn_shade_point){eh[k].p, eh[k].n, eh[k].prim, shadow[k], select[k], eh[k].v};
+            at[m++] = k;
+        } else {
+            pn_accum3_add_constant(&acc[k], eh[k].v, (uint64_t)s->shadow_rays);
+        }
+    }
+    if (m == n) {
+        pn_integrator_sample_points(jb->it, m, pts, &jb->shadow_pat, !s->fixed_pattern, acc, &tc->cnt);
+    } else if (m > 0) {
+        pn_accum3 sub[TILE];
+        for (int i = 0; i < m; ++i) pn_accum3_reset(&sub[i]);
+        pn_integrator_sample_points(jb->it, m, pts, &jb->shadow_pat, !s->fixed_pattern, sub, &tc->cnt);
+        for (int i = 0; i < m; ++i) acc[at[i]] = sub[i];
+    }
+    if (jb->plant >= (int64_t)p0 && jb->plant < (int64_t)(p0 + (uint64_t)n))
+        pn_accum3_add(&acc[jb->plant - (int64_t)p0], (const double[3]){NAN, 0.0, 0.0});
     for (int k = 0; k < n; ++k) {
         /* The one eye ray's accumulator is both the pooled sums and the pixel's estimate (what
          * the general path's one-sample replica and pooled merge give, up to the rounding of

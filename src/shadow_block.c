@@ -82,75 +82,80 @@ static inline double max2(double a, double b) { return a > b ? a : b; }
 
 /* True when f0 + s f1 + t f2 < 0 over the fan's box of (s, t) (a linear function's largest value
  * is at a corner), by a margin far above the rounding of its per-sample evaluation: a test that
- * needs f >= 0 then fails for every segment, and skipping the loop changes no decision. */
-static inline bool box_negative(const pn_fan *b, double f0, double f1, double f2) {
+ * needs f >= 0 then fails for every segment, and skipping the loop changes no decision. The
+ * margin -1e-9 mag is <= 0, so hi < 0 is implied; both are computed (no branch: the forms are
+ * made for many points in one vectorised loop). */
+static inline int box_negative(const pn_fan *b, double f0, double f1, double f2) {
     double hi = f0 + max2(f1 * b->s0, f1 * b->s1) + max2(f2 * b->t0, f2 * b->t1);
-    /* The margin -1e-9 mag is <= 0: a hi that is not negative (or NaN) fails without it, the
-     * common case in a shadow's penumbra and umbra, where every cull test fails. */
-    if (!(hi < 0.0)) return false;
     double mag = fabs(f0) + fabs(f1) * max2(fabs(b->s0), fabs(b->s1)) + fabs(f2) * max2(fabs(b->t0), fabs(b->t1));
-    return hi < -1e-9 * mag;
+    return (hi < 0.0) & (hi < -1e-9 * mag);
 }
 
-static inline __attribute__((always_inline)) void fan_planar_kind(const pn_prim *p, pn_vec3 x, const pn_fan *f, int n,
-                                                                  const double *restrict s, const double *restrict t,
-                                                                  double *restrict g, const int kind) {
-    double num = pn_dot(p->n, pn_sub(p->p, x));
-    if (fabs(num) <= p->eps) return; /* x lies in its plane: it blocks nothing */
-    const double sg = num > 0.0 ? 1.0 : -1.0, anum = fabs(num), dmin = anum + p->eps;
-    const pn_vec3 d0 = pn_sub(f->o, x), oq = pn_sub(x, p->p);
-    /* D' = sg n.d and, for the kinds, U' = (oq.ua) D' + |num| d.ua, V' likewise, Q' = oq D' + |num| d. */
-    const double D0 = sg * pn_dot(p->n, d0), D1 = sg * pn_dot(p->n, f->e1), D2 = sg * pn_dot(p->n, f->e2);
-    /* Culling: most occluders miss the whole fan of a shading point (it does not cross their
-     * plane, or passes beside one of their edges), which one linear condition shows over the
-     * box; the disk by |Q'_i| <= r D', necessary for its |Q'| <= r D'. Each test is made as soon
-     * as its coefficients are known (the fan's plane first, then U', then V'), so a culled
-     * occluder costs only what its failing test needs; the decisions are those of all tests. */
-    if (box_negative(f, D0 - dmin, D1, D2)) return;
-    double c[3][3]; /* U', V' or Q'x, Q'y, Q'z: constant, s and t coefficients */
-    if (kind < 2) {
-        const pn_vec3 *dir[2] = {&p->ua, &p->va};
-        for (int k = 0; k < 2; ++k) {
-            double o = pn_dot(oq, *dir[k]);
-            c[k][0] = o * D0 + anum * pn_dot(d0, *dir[k]);
-            c[k][1] = o * D1 + anum * pn_dot(f->e1, *dir[k]);
-            c[k][2] = o * D2 + anum * pn_dot(f->e2, *dir[k]);
-            if (box_negative(f, c[k][0], c[k][1], c[k][2])) return;
-            if (kind == 0 && box_negative(f, D0 - c[k][0], D1 - c[k][1], D2 - c[k][2])) return;
+/* The forms of one kind (0 parallelogram, 1 triangle, 2 disk) as a compile-time constant, every
+ * test computed for every point: a straight loop over the points. Culling: most occluders miss
+ * the whole fan of a shading point (it does not cross their plane, or passes beside one of
+ * their edges), which one linear condition shows over the box; the disk by |Q'_i| <= r D',
+ * necessary for its |Q'| <= r D'. */
+static inline __attribute__((always_inline)) void forms_kind(const pn_prim *p, const pn_fan *f, int m,
+                                                            const double *restrict px, const double *restrict py,
+                                                            const double *restrict pz, pn_fan_forms *restrict o,
+                                                            const int kind) {
+    /* Everything the loop reads of p and f, as locals: the compiler then keeps them in
+     * registers and vectorises the loop over the points at full width. */
+    const pn_vec3 pn = p->n, pp = p->p, ua = p->ua, va = p->va, fo = f->o, e1 = f->e1, e2 = f->e2;
+    const double eps = p->eps, r = p->r;
+    const pn_fan box = *f;
+    for (int i = 0; i < m; ++i) {
+        const pn_vec3 x = pn_v3(px[i], py[i], pz[i]);
+        double num = pn_dot(pn, pn_sub(pp, x));
+        int64_t keep = fabs(num) > eps; /* x in its plane: it blocks nothing */
+        const double sg = num > 0.0 ? 1.0 : -1.0, anum = fabs(num), dmin = anum + eps;
+        const pn_vec3 d0 = pn_sub(fo, x), oq = pn_sub(x, pp);
+        /* D' = sg n.d and, for the kinds, U' = (oq.ua) D' + |num| d.ua, V' likewise, Q' = oq D' + |num| d. */
+        const double D0 = sg * pn_dot(pn, d0), D1 = sg * pn_dot(pn, e1), D2 = sg * pn_dot(pn, e2);
+        keep &= !box_negative(&box, D0 - dmin, D1, D2);
+        double u0, u1, u2, v0, v1, v2, w0 = 0.0, w1 = 0.0, w2 = 0.0; /* U', V' or Q': constant, s, t */
+        if (kind < 2) {
+            double ou = pn_dot(oq, ua), ov = pn_dot(oq, va);
+            u0 = ou * D0 + anum * pn_dot(d0, ua), u1 = ou * D1 + anum * pn_dot(e1, ua), u2 = ou * D2 + anum * pn_dot(e2, ua);
+            keep &= !box_negative(&box, u0, u1, u2);
+            if (kind == 0) keep &= !box_negative(&box, D0 - u0, D1 - u1, D2 - u2);
+            v0 = ov * D0 + anum * pn_dot(d0, va), v1 = ov * D1 + anum * pn_dot(e1, va), v2 = ov * D2 + anum * pn_dot(e2, va);
+            keep &= !box_negative(&box, v0, v1, v2);
+            if (kind == 0) keep &= !box_negative(&box, D0 - v0, D1 - v1, D2 - v2);
+            if (kind == 1) keep &= !box_negative(&box, D0 - u0 - v0, D1 - u1 - v1, D2 - u2 - v2);
+        } else {
+            u0 = oq.x * D0 + anum * d0.x, u1 = oq.x * D1 + anum * e1.x, u2 = oq.x * D2 + anum * e2.x;
+            v0 = oq.y * D0 + anum * d0.y, v1 = oq.y * D1 + anum * e1.y, v2 = oq.y * D2 + anum * e2.y;
+            w0 = oq.z * D0 + anum * d0.z, w1 = oq.z * D1 + anum * e1.z, w2 = oq.z * D2 + anum * e2.z;
+            keep &= !box_negative(&box, r * D0 - u0, r * D1 - u1, r * D2 - u2);
+            keep &= !box_negative(&box, r * D0 + u0, r * D1 + u1, r * D2 + u2);
+            keep &= !box_negative(&box, r * D0 - v0, r * D1 - v1, r * D2 - v2);
+            keep &= !box_negative(&box, r * D0 + v0, r * D1 + v1, r * D2 + v2);
+            keep &= !box_negative(&box, r * D0 - w0, r * D1 - w1, r * D2 - w2);
+            keep &= !box_negative(&box, r * D0 + w0, r * D1 + w1, r * D2 + w2);
         }
-    } else {
-        const double oc[3] = {oq.x, oq.y, oq.z}, dc[3] = {d0.x, d0.y, d0.z};
-        const double ac[3] = {f->e1.x, f->e1.y, f->e1.z}, bc[3] = {f->e2.x, f->e2.y, f->e2.z};
-        for (int k = 0; k < 3; ++k) {
-            c[k][0] = oc[k] * D0 + anum * dc[k];
-            c[k][1] = oc[k] * D1 + anum * ac[k];
-            c[k][2] = oc[k] * D2 + anum * bc[k];
-        }
+        o->keep[i] = keep;
+        o->dmin[i] = dmin, o->D[0][i] = D0, o->D[1][i] = D1, o->D[2][i] = D2;
+        o->U[0][i] = u0, o->U[1][i] = u1, o->U[2][i] = u2, o->V[0][i] = v0, o->V[1][i] = v1, o->V[2][i] = v2;
+        o->W[0][i] = w0, o->W[1][i] = w1, o->W[2][i] = w2;
     }
-    const double u0 = c[0][0], u1 = c[0][1], u2 = c[0][2], v0 = c[1][0], v1 = c[1][1], v2 = c[1][2];
-    const double w0 = c[2][0], w1 = c[2][1], w2 = c[2][2], r2 = p->r * p->r;
-    if (kind == 1 && box_negative(f, D0 - u0 - v0, D1 - u1 - v1, D2 - u2 - v2)) return;
-    if (kind == 2) {
-        const double r = p->r;
-        for (int k = 0; k < 3; ++k)
-            if (box_negative(f, r * D0 - c[k][0], r * D1 - c[k][1], r * D2 - c[k][2]) ||
-                box_negative(f, r * D0 + c[k][0], r * D1 + c[k][1], r * D2 + c[k][2]))
-                return;
+}
+
+PN_VECTOR_CLONES void pn_fan_occluder_forms(const pn_prim *p, const pn_fan *f, int m, const double *px,
+                                            const double *py, const double *pz, pn_fan_forms *o) {
+    assert(m <= PN_FAN_POINTS && p->type != PN_PRIM_SPHERE);
+    o->r2 = p->r * p->r;
+    switch (p->type) {
+    case PN_PRIM_PARALLELOGRAM: o->kind = 0, forms_kind(p, f, m, px, py, pz, o, 0); break;
+    case PN_PRIM_TRIANGLE: o->kind = 1, forms_kind(p, f, m, px, py, pz, o, 1); break;
+    default: o->kind = 2, forms_kind(p, f, m, px, py, pz, o, 2); break;
     }
-    /* The linear forms as fused multiply-adds (simd.h: the same bits in every version, and
-     * each form rounded twice instead of four times, well inside box_negative's margin). */
-    for (int j = 0; j < n; ++j) {
-        double D = pn_fma(t[j], D2, pn_fma(s[j], D1, D0));
-        double U = pn_fma(t[j], u2, pn_fma(s[j], u1, u0)), V = pn_fma(t[j], v2, pn_fma(s[j], v1, v0));
-        int inside;
-        if (kind == 0) inside = (U >= 0.0) & (U <= D) & (V >= 0.0) & (V <= D);
-        else if (kind == 1) inside = (U >= 0.0) & (V >= 0.0) & (U + V <= D);
-        else {
-            double W = pn_fma(t[j], w2, pn_fma(s[j], w1, w0));
-            inside = U * U + V * V + W * W <= r2 * (D * D);
-        }
-        g[j] = (D > dmin) & inside ? 0.0 : g[j];
-    }
+}
+
+void pn_fan_forms_get(const pn_fan_forms *fo, int i, pn_fan_occluder *o) {
+    o->kind = fo->kind, o->r2 = fo->r2, o->dmin = fo->dmin[i];
+    for (int k = 0; k < 3; ++k) o->D[k] = fo->D[k][i], o->U[k] = fo->U[k][i], o->V[k] = fo->V[k][i], o->W[k] = fo->W[k][i];
 }
 
 static inline pn_vec3 fan_point(const pn_fan *f, double s, double t) {
@@ -182,17 +187,19 @@ PN_VECTOR_CLONES void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self,
     for (size_t i = 0; i < np; ++i) {
         if ((int32_t)i == self || (int32_t)i == fan->target) continue;
         const pn_prim *p = &prims[i];
-        switch (p->type) {
-        case PN_PRIM_PARALLELOGRAM: fan_planar_kind(p, x, fan, n, s, t, g, 0); break;
-        case PN_PRIM_TRIANGLE: fan_planar_kind(p, x, fan, n, s, t, g, 1); break;
-        case PN_PRIM_DISK: fan_planar_kind(p, x, fan, n, s, t, g, 2); break;
-        case PN_PRIM_SPHERE:
-            for (int j = 0; j < n; ++j) {
-                if (g[j] == 0.0) continue;
-                pn_vec3 y = fan_point(fan, s[j], t[j]);
-                if (pn_intersect_sphere(p, x, pn_sub(y, x), 0.0, 1.0) < 1.0) g[j] = 0.0;
-            }
-            break;
+        if (p->type != PN_PRIM_SPHERE) {
+            pn_fan_forms fo;
+            pn_fan_occluder o;
+            pn_fan_occluder_forms(p, fan, 1, &x.x, &x.y, &x.z, &fo);
+            if (!fo.keep[0]) continue;
+            pn_fan_forms_get(&fo, 0, &o);
+            pn_fan_occluder_apply(&o, n, s, t, g);
+            continue;
+        }
+        for (int j = 0; j < n; ++j) {
+            if (g[j] == 0.0) continue;
+            pn_vec3 y = fan_point(fan, s[j], t[j]);
+            if (pn_intersect_sphere(p, x, pn_sub(y, x), 0.0, 1.0) < 1.0) g[j] = 0.0;
         }
     }
 }
