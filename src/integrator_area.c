@@ -29,15 +29,23 @@ static inline const pn_prim *fan_light(const pn_integrator *it, const pn_light_i
     return p->type == PN_PRIM_PARALLELOGRAM ? p : NULL;
 }
 
+static inline void fan_of(const pn_light_info *li, const pn_prim *p, pn_fan *fan) {
+    fan->o = p->p, fan->e1 = p->a, fan->e2 = p->b, fan->target = li->first_prim;
+    fan->s0 = fan->t0 = 0.0, fan->s1 = fan->t1 = 1.0; /* pattern points lie in [0,1)^2 */
+}
+
+static inline double fan_factor(const pn_light_info *li, const pn_prim *p, double pick, pn_vec3 x) {
+    double cy = pn_dot(p->n, pn_sub(x, p->p));
+    double acy = cy < 0.0 && li->light->two_sided ? -cy : cy; /* |cos_y| for two-sided lights */
+    return acy * (li->area / pick);                           /* times 1 / (pdf_A pick) */
+}
+
 static inline __attribute__((always_inline)) bool area_fan(const pn_integrator *it, const area_pass *pass, pn_vec3 x, pn_fan *fan, double *c) {
     const pn_light_info *li = pass->li;
     const pn_prim *p = fan_light(it, li);
     if (!p) return false;
-    fan->o = p->p, fan->e1 = p->a, fan->e2 = p->b, fan->target = li->first_prim;
-    fan->s0 = fan->t0 = 0.0, fan->s1 = fan->t1 = 1.0; /* pattern points lie in [0,1)^2 */
-    double cy = pn_dot(p->n, pn_sub(x, p->p));
-    double acy = cy < 0.0 && li->light->two_sided ? -cy : cy; /* |cos_y| for two-sided lights */
-    *c = acy * (li->area / pass->pick);                       /* times 1 / (pdf_A pick) */
+    fan_of(li, p, fan);
+    *c = fan_factor(li, p, pass->pick, x);
     return true;
 }
 
@@ -126,6 +134,10 @@ static inline __attribute__((always_inline)) void pass_weights(const pn_integrat
 
 _Static_assert(PN_BLOCK % PN_ACCUM_LANES == 0, "a block must hold whole accumulator lanes");
 
+static void sample_area_points(const pn_integrator *it, int m, const pn_shade_point *pts,
+                               const pn_pattern_gen *pattern, bool randomise, const pn_pattern_gen *keyed,
+                               pn_accum3 *acc);
+
 PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
                                                     const pn_pattern_gen *pattern, uint64_t select_key,
                                                     const double scale[3], pn_accum3 *acc) {
@@ -136,6 +148,13 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
      * L[c] scale[c], so only w is accumulated (one channel instead of three) and the sums are
      * scaled at the end: mean by a, variance by a^2. */
     bool scalar = per_light && ls->n == 1;
+    if (scalar && pn_integrator_area_points_apply(it)) {
+        /* The fast case: the many-point kernel with one point, so a pixel gets the same bits
+         * whichever path renders it (render.c: rows of spp-1 pixels, single pixels, probes). */
+        pn_shade_point pt = {x, n, self, pattern->key, select_key, scale};
+        sample_area_points(it, 1, &pt, pattern, false, pattern, acc);
+        return (uint64_t)pattern->count;
+    }
     double ux[PN_BLOCK], uy[PN_BLOCK], w[PN_BLOCK], f[3][PN_BLOCK];
     int light_of[PN_BLOCK];
     pn_lanes scalar_lanes; /* one channel: the scalar path */
@@ -201,9 +220,44 @@ enum { POINTS = PN_FAN_POINTS, POOL = 4 * POINTS }; /* points per stage pass; fo
 typedef struct fan_point {
     double c;       /* the weights' factor; <= 0: x sees the light's back, every weight 0 */
     int occ0, nocc; /* its occluders' forms pool[occ0 .. occ0+nocc-1]; nocc < 0: pn_occlude_fan */
+    bool fp32;      /* points and weights in single precision (fan_fp32) */
+    float d0[3], cx[3], cf; /* fan_weights_f's constants: o - x, n.(o - x), n.e1, n.e2, c */
     pn_lanes lanes;
     double k; /* the lanes' shift: the point's first weight */
 } fan_point;
+
+/* Whether point x's weights may be computed in single precision: the pattern has a float form
+ * (pattern.h), and the weight cx c / r^4 stays far inside float's range with a small relative
+ * error. With h = |cos_y| |d| the distance of x from the light's plane and R = |o - x| + |e1| +
+ * |e2| >= |d| over the light, r^4 lies in [h^4, R^4] and a weight is at most R c / h^4; the
+ * rounding of d = (o - x) + s e1 + t e2 is ~6e-8 R, relative to r >= h at most 6e-8 R / h:
+ * with h >= R / 100 a weight is off by < 3e-5 relative at worst (~1e-7 typically), zero-mean
+ * rounding, not a bias a test of this project could see. Points nearer the light's plane
+ * (grazing) and scenes at extreme scales keep double precision. */
+static inline bool fan_fp32(double c, double area, double d0_length, double edges) {
+    double h = c / area, R = d0_length + edges;
+    double h4 = (h * h) * (h * h), R4 = (R * R) * (R * R);
+    return (h >= 0.01 * R) & (h4 > 1e-30) & (R4 < 1e30) & (R * c < 1e30 * h4);
+}
+
+/* fan_weights in single precision: the same forms, sixteen lanes to a vector; the weights are
+ * stored as doubles for the occlusion and the lanes. (Fusing this loop with the pattern's was
+ * measured ~10 % slower.) */
+static inline __attribute__((always_inline)) void fan_weights_f(const fan_point *f, const float e[6], int nb,
+                                                                const float *restrict ux, const float *restrict uy,
+                                                                double *restrict g) {
+    const float d0x = f->d0[0], d0y = f->d0[1], d0z = f->d0[2], c0 = f->cx[0], c1 = f->cx[1], c2 = f->cx[2];
+    const float e1x = e[0], e1y = e[1], e1z = e[2], e2x = e[3], e2y = e[4], e2z = e[5], c = f->cf;
+    for (int j = 0; j < nb; ++j) {
+        float dx = pn_fmaf(uy[j], e2x, pn_fmaf(ux[j], e1x, d0x));
+        float dy = pn_fmaf(uy[j], e2y, pn_fmaf(ux[j], e1y, d0y));
+        float dz = pn_fmaf(uy[j], e2z, pn_fmaf(ux[j], e1z, d0z));
+        float r2 = pn_fmaf(dz, dz, pn_fmaf(dy, dy, dx * dx));
+        float cx = pn_fmaf(uy[j], c2, pn_fmaf(ux[j], c1, c0));
+        float val = cx * c / (r2 * r2);
+        g[j] = (double)(cx > 0.0f ? val : 0.0f);
+    }
+}
 
 /* The occluder forms of the live points (c > 0) that survive culling, into the pool, each
  * primitive's for all points in one call; a point whose forms do not fit (or any point, when
@@ -222,6 +276,9 @@ static void keep_occluders(const pn_world *w, int m, const pn_shade_point *pts, 
     for (int i = 0; i < m; ++i) mine[i] = pool + i * (POOL / POINTS);
     for (size_t j = 0; j < np && !sphere; ++j) {
         if ((int32_t)j == fan->target) continue;
+        bool wanted = false; /* by a live point not lying on it (a row of the ground: none) */
+        for (int i = 0; i < m; ++i) wanted |= (int32_t)j != pts[i].self && fp[i].c > 0.0;
+        if (!wanted) continue;
         pn_fan_forms fo;
         pn_fan_occluder_forms(&prims[j], fan, m, px, py, pz, &fo);
         for (int i = 0; i < m; ++i) {
@@ -236,40 +293,77 @@ static void keep_occluders(const pn_world *w, int m, const pn_shade_point *pts, 
     }
 }
 
+/* keyed: for m = 1, the point's pattern already keyed (pn_integrator_sample_area), else NULL. */
 PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, const pn_shade_point *pts,
-                                                const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc) {
-    const area_pass pass = {&it->lights.info[0], 1.0};
+                                                const pn_pattern_gen *pattern, bool randomise,
+                                                const pn_pattern_gen *keyed, pn_accum3 *acc) {
+    const pn_light_info *li = &it->lights.info[0];
+    const pn_prim *lp = fan_light(it, li);
     const bool stratified = pattern->kind == PN_PATTERN_STRATIFIED;
-    pn_fan fan = {0}; /* set by area_fan, the same for every point (the light's) */
+    const bool float_kind = stratified || pattern->kind == PN_PATTERN_INDEPENDENT; /* pattern.h */
+    pn_fan fan;
+    fan_of(li, lp, &fan); /* the light's: the same for every point */
+    const double edges = pn_length(fan.e1) + pn_length(fan.e2);
     fan_point fp[POINTS];
     pn_fan_occluder pool[POOL];
     for (int i = 0; i < m; ++i) {
-        area_fan(it, &pass, pts[i].x, &fan, &fp[i].c);
-        pn_lanes_reset(&fp[i].lanes);
-        fp[i].k = 0.0;
+        fan_point *f = &fp[i];
+        f->c = fan_factor(li, lp, 1.0, pts[i].x);
+        pn_lanes_reset(&f->lanes);
+        f->k = 0.0;
+        pn_vec3 d0 = pn_sub(fan.o, pts[i].x), n = pts[i].n;
+        f->fp32 = float_kind & (f->c > 0.0) & fan_fp32(f->c, li->area, pn_length(d0), edges);
+        f->d0[0] = (float)d0.x, f->d0[1] = (float)d0.y, f->d0[2] = (float)d0.z;
+        f->cx[0] = (float)pn_dot(n, d0), f->cx[1] = (float)pn_dot(n, fan.e1), f->cx[2] = (float)pn_dot(n, fan.e2);
+        f->cf = (float)f->c;
     }
     keep_occluders(it->world, m, pts, &fan, pool, fp);
+    const float e[6] = {(float)fan.e1.x, (float)fan.e1.y, (float)fan.e1.z,
+                        (float)fan.e2.x, (float)fan.e2.y, (float)fan.e2.z};
     const double nx = pattern->nx, inv_nx = pattern->inv_nx, inv_ny = pattern->inv_ny;
+    const float inv_nxf = (float)inv_nx, inv_nyf = (float)inv_ny;
     double col[PN_BLOCK], row[PN_BLOCK], ux[PN_BLOCK], uy[PN_BLOCK], w[PN_BLOCK];
+    float colf[PN_BLOCK], rowf[PN_BLOCK], uxf[PN_BLOCK], uyf[PN_BLOCK];
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
         int nb = pattern->count - k0 < PN_BLOCK ? pattern->count - k0 : PN_BLOCK;
         if (stratified)
-            for (int j = 0; j < nb; ++j) pn_pattern_stratified_cell((double)(k0 + j), nx, inv_nx, &col[j], &row[j]);
+            for (int j = 0; j < nb; ++j) {
+                pn_pattern_stratified_cell((double)(k0 + j), nx, inv_nx, &col[j], &row[j]);
+                colf[j] = (float)col[j], rowf[j] = (float)row[j]; /* integers < 2^24: exact */
+            }
         for (int i = 0; i < m; ++i) {
             fan_point *f = &fp[i];
             /* Its weights are all 0 (pass_weights): adding them to zero lanes with shift 0
              * leaves the lanes as they are. */
             if (!(f->c > 0.0)) continue;
-            if (stratified) {
-                uint64_t z = pn_rng_input(pts[i].shadow_key, (uint64_t)k0);
-                for (int j = 0; j < nb; ++j, z += PN_RNG_GAMMA)
-                    pn_pattern_stratified_jitter(col[j], row[j], z, inv_nx, inv_ny, &ux[j], &uy[j]);
+            const uint64_t key = keyed ? keyed->key : pts[i].shadow_key;
+            if (f->fp32) {
+                uint64_t z = pn_rng_input(key, (uint64_t)k0);
+                if (stratified)
+                    for (int j = 0; j < nb; ++j, z += PN_RNG_GAMMA)
+                        pn_pattern_stratified_jitter_f(colf[j], rowf[j], z, inv_nxf, inv_nyf, &uxf[j], &uyf[j]);
+                else
+                    for (int j = 0; j < nb; ++j, z += PN_RNG_GAMMA) {
+                        uint64_t b = pn_mix64(z);
+                        uxf[j] = pn_rng_hi23f(b), uyf[j] = pn_rng_lo23f(b);
+                    }
+                fan_weights_f(f, e, nb, uxf, uyf, w);
+                /* Occlusion in double (the forms' margins are set for it), at the same points. */
+                if (f->nocc != 0)
+                    for (int j = 0; j < nb; ++j) ux[j] = uxf[j], uy[j] = uyf[j];
             } else {
-                pn_pattern_gen g = *pattern;
-                pn_pattern_rekey(&g, pts[i].shadow_key, randomise);
-                pn_pattern_fill(&g, k0, nb, ux, uy);
+                if (stratified) {
+                    uint64_t z = pn_rng_input(key, (uint64_t)k0);
+                    for (int j = 0; j < nb; ++j, z += PN_RNG_GAMMA)
+                        pn_pattern_stratified_jitter(col[j], row[j], z, inv_nx, inv_ny, &ux[j], &uy[j]);
+                } else {
+                    pn_pattern_gen g = *pattern;
+                    if (keyed) g = *keyed;
+                    else pn_pattern_rekey(&g, key, randomise);
+                    pn_pattern_fill(&g, k0, nb, ux, uy);
+                }
+                fan_weights(&fan, pts[i].x, pts[i].n, f->c, nb, ux, uy, w);
             }
-            fan_weights(&fan, pts[i].x, pts[i].n, f->c, nb, ux, uy, w);
             if (f->nocc < 0) pn_occlude_fan(it->world, pts[i].x, pts[i].self, &fan, nb, ux, uy, w);
             else
                 for (int o = 0; o < f->nocc; ++o) pn_fan_occluder_apply(&pool[f->occ0 + o], nb, ux, uy, w);
@@ -292,6 +386,6 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
 uint64_t pn_integrator_sample_area_points(const pn_integrator *it, int m, const pn_shade_point *pts,
                                           const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc) {
     for (int i0 = 0; i0 < m; i0 += POINTS)
-        sample_area_points(it, m - i0 < POINTS ? m - i0 : POINTS, pts + i0, pattern, randomise, acc + i0);
+        sample_area_points(it, m - i0 < POINTS ? m - i0 : POINTS, pts + i0, pattern, randomise, NULL, acc + i0);
     return (uint64_t)pattern->count * (uint64_t)m;
 }

@@ -76,6 +76,24 @@ static inline void pn_pattern_stratified_at(double kd, uint64_t z, double nx, do
     pn_pattern_stratified_jitter(col, row, z, inv_nx, inv_ny, ux, uy);
 }
 
+/* Single precision, for the area kernel's one-light fast path (integrator_area.c): stratified
+ * and independent points from the same mixer output b as their double forms, each half's top
+ * 23 bits h giving (2h + 1) 2^-24, exact in float, strictly inside (0, 1) with mean exactly 1/2
+ * (resolution 1.2e-7: a 0.1 um lattice on a 1 m light, below any footprint that matters to the
+ * estimate). Then the cell offset in float, clamped below 1. Sixteen float lanes to a vector
+ * instead of eight doubles: the kernel's points and weights cost half as much. */
+#define PN_ONE_MINUS_EPSILON_F 0x1.fffffep-1f
+static inline float pn_rng_hi23f(uint64_t b) { return (float)((uint32_t)(b >> 40) | 1u) * 0x1p-24f; }
+static inline float pn_rng_lo23f(uint64_t b) { return (float)(((uint32_t)b >> 8) | 1u) * 0x1p-24f; }
+static inline void pn_pattern_stratified_jitter_f(float col, float row, uint64_t z, float inv_nx, float inv_ny,
+                                                  float *ux, float *uy) {
+    uint64_t b = pn_mix64(z);
+    float x = (col + pn_rng_hi23f(b)) * inv_nx;
+    float y = (row + pn_rng_lo23f(b)) * inv_ny;
+    *ux = x < 1.0f ? x : PN_ONE_MINUS_EPSILON_F;
+    *uy = y < 1.0f ? y : PN_ONE_MINUS_EPSILON_F;
+}
+
 /* The grid shape used for `count` points: nx = largest divisor of count not above sqrt(count). */
 void pn_pattern_grid_shape(int count, int *nx, int *ny);
 

@@ -125,7 +125,7 @@ typedef struct eye_hit {
 } eye_hit;
 
 /* Classifies an eye ray's first hit (NULL: none). */
-static void eye_land(const job *jb, pn_vec3 dir, const pn_hit *h, eye_hit *eh) {
+static inline void eye_land(const job *jb, pn_vec3 dir, const pn_hit *h, eye_hit *eh) {
     const pn_integrator *it = jb->it;
     const pn_scene *scene = it->scene;
     eh->shading = false;
@@ -157,7 +157,7 @@ static void eye_find(job *jb, double px, double py, eye_hit *eh, tile_counts *tc
 
 /* The eye rays through film positions (px[k], py[k]), k < n <= TILE, a row at once where the
  * world allows (eye_rows.h: the same hits as eye_find's pn_world_intersect). */
-static void eye_find_row(job *jb, int n, const double *px, const double *py, eye_hit *eh, tile_counts *tc) {
+static inline __attribute__((always_inline)) void eye_find_row(job *jb, int n, const double *px, const double *py, eye_hit *eh, tile_counts *tc) {
     double ox[TILE], oy[TILE], oz[TILE], dx[TILE], dy[TILE], dz[TILE], t[TILE];
     int32_t prim[TILE];
     pn_eye_row_rays(&jb->cam, n, px, py, ox, oy, oz, dx, dy, dz);
@@ -227,7 +227,7 @@ PN_VECTOR_CLONES static void row_keys(const job *jb, uint64_t p0, int n, uint64_
  * head (keys, eye ray) and tail (moments waiting on the last lane sums, stores) were one long
  * dependency chain between shadow-sample loops. The same operations per pixel as the general
  * path of render_pixel (the same bits: test_throughput, golden_exact). */
-static void render_row_spp1(job *jb, int i0, int i1, int j, tile_counts *tc) {
+PN_VECTOR_CLONES static void render_row_spp1(job *jb, int i0, int i1, int j, tile_counts *tc) {
     const pn_render_settings *s = &jb->it->s;
     const int n = i1 - i0;
     const uint64_t p0 = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i0;
@@ -236,7 +236,7 @@ static void render_row_spp1(job *jb, int i0, int i1, int j, tile_counts *tc) {
     pn_accum3 acc[TILE];
     row_keys(jb, p0, n, ph, shadow, select);
     bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
-    double px[TILE], py[TILE];
+    double px[TILE] = {0}, py[TILE] = {0}; /* set below; zeroed for the compiler, which cannot tell */
     for (int k = 0; k < n; ++k) {
         px[k] = i0 + k + 0.5, py[k] = j + 0.5;
         if (jittered) {

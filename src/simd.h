@@ -19,9 +19,11 @@
 
 #if defined(__GNUC__)
 #define pn_fma(a, b, c) __builtin_fma((a), (b), (c))
+#define pn_fmaf(a, b, c) __builtin_fmaf((a), (b), (c))
 #else
 #include <math.h>
 #define pn_fma(a, b, c) fma((a), (b), (c))
+#define pn_fmaf(a, b, c) fmaf((a), (b), (c))
 #endif
 
 #endif
