@@ -242,7 +242,7 @@ static inline bool fan_fp32(double c, double area, double d0_length, double edge
 
 /* fan_weights in single precision: the same forms, sixteen lanes to a vector; the weights are
  * stored as doubles for the occlusion and the lanes. (Fusing this loop with the pattern's was
- * measured ~10 % slower.) */
+ * measured 7-10 % slower, twice.) */
 static inline __attribute__((always_inline)) void fan_weights_f(const fan_point *f, const float e[6], int nb,
                                                                 const float *restrict ux, const float *restrict uy,
                                                                 double *restrict g) {
@@ -321,7 +321,7 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
     const float e[6] = {(float)fan.e1.x, (float)fan.e1.y, (float)fan.e1.z,
                         (float)fan.e2.x, (float)fan.e2.y, (float)fan.e2.z};
     const double nx = pattern->nx, inv_nx = pattern->inv_nx, inv_ny = pattern->inv_ny;
-    const float inv_nxf = (float)inv_nx, inv_nyf = (float)inv_ny;
+    const float step_x = (float)(inv_nx * 0x1p-24), step_y = (float)(inv_ny * 0x1p-24); /* pattern.h */
     double col[PN_BLOCK], row[PN_BLOCK], ux[PN_BLOCK], uy[PN_BLOCK], w[PN_BLOCK];
     float colf[PN_BLOCK], rowf[PN_BLOCK], uxf[PN_BLOCK], uyf[PN_BLOCK];
     for (int k0 = 0; k0 < pattern->count; k0 += PN_BLOCK) {
@@ -329,7 +329,7 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
         if (stratified)
             for (int j = 0; j < nb; ++j) {
                 pn_pattern_stratified_cell((double)(k0 + j), nx, inv_nx, &col[j], &row[j]);
-                colf[j] = (float)col[j], rowf[j] = (float)row[j]; /* integers < 2^24: exact */
+                colf[j] = (float)(col[j] * inv_nx), rowf[j] = (float)(row[j] * inv_ny); /* cell origins */
             }
         for (int i = 0; i < m; ++i) {
             fan_point *f = &fp[i];
@@ -341,11 +341,11 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
                 uint64_t z = pn_rng_input(key, (uint64_t)k0);
                 if (stratified)
                     for (int j = 0; j < nb; ++j, z += PN_RNG_GAMMA)
-                        pn_pattern_stratified_jitter_f(colf[j], rowf[j], z, inv_nxf, inv_nyf, &uxf[j], &uyf[j]);
+                        pn_pattern_stratified_jitter_f(colf[j], rowf[j], z, step_x, step_y, &uxf[j], &uyf[j]);
                 else
                     for (int j = 0; j < nb; ++j, z += PN_RNG_GAMMA) {
                         uint64_t b = pn_mix64(z);
-                        uxf[j] = pn_rng_hi23f(b), uyf[j] = pn_rng_lo23f(b);
+                        uxf[j] = pn_rng_hi_odd24(b) * 0x1p-24f, uyf[j] = pn_rng_lo_odd24(b) * 0x1p-24f;
                     }
                 fan_weights_f(f, e, nb, uxf, uyf, w);
                 /* Occlusion in double (the forms' margins are set for it), at the same points. */

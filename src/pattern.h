@@ -23,6 +23,7 @@
 #include <stdint.h>
 
 #include "rng.h"
+#include "simd.h"
 #include "sampling.h"
 #include "scene.h"
 
@@ -77,21 +78,24 @@ static inline void pn_pattern_stratified_at(double kd, uint64_t z, double nx, do
 }
 
 /* Single precision, for the area kernel's one-light fast path (integrator_area.c): stratified
- * and independent points from the same mixer output b as their double forms, each half's top
- * 23 bits h giving (2h + 1) 2^-24, exact in float, strictly inside (0, 1) with mean exactly 1/2
- * (resolution 1.2e-7: a 0.1 um lattice on a 1 m light, below any footprint that matters to the
- * estimate). Then the cell offset in float, clamped below 1. Sixteen float lanes to a vector
- * instead of eight doubles: the kernel's points and weights cost half as much. */
+ * and independent points from the same mixer output b as their double forms. Each half's top
+ * 23 bits h give the odd integer o = 2h + 1 < 2^24 (exact in float) and the uniform o 2^-24,
+ * strictly inside (0, 1) with mean exactly 1/2 (resolution 1.2e-7: a 0.1 um lattice on a 1 m
+ * light, below any footprint that matters to the estimate). A stratified point is
+ * fma(o, step, x0) in cell origin x0 = col/nx and step = 2^-24/nx (both rounded to float once,
+ * per cell and per pattern), then clamped below 1: one fused operation per coordinate. Sixteen
+ * float lanes to a vector instead of eight doubles: the kernel's points and weights cost half
+ * as much. */
 #define PN_ONE_MINUS_EPSILON_F 0x1.fffffep-1f
-static inline float pn_rng_hi23f(uint64_t b) { return (float)((uint32_t)(b >> 40) | 1u) * 0x1p-24f; }
-static inline float pn_rng_lo23f(uint64_t b) { return (float)(((uint32_t)b >> 8) | 1u) * 0x1p-24f; }
-static inline void pn_pattern_stratified_jitter_f(float col, float row, uint64_t z, float inv_nx, float inv_ny,
+static inline float pn_rng_hi_odd24(uint64_t b) { return (float)((uint32_t)(b >> 40) | 1u); }
+static inline float pn_rng_lo_odd24(uint64_t b) { return (float)(((uint32_t)b >> 8) | 1u); }
+static inline void pn_pattern_stratified_jitter_f(float x0, float y0, uint64_t z, float step_x, float step_y,
                                                   float *ux, float *uy) {
     uint64_t b = pn_mix64(z);
-    float x = (col + pn_rng_hi23f(b)) * inv_nx;
-    float y = (row + pn_rng_lo23f(b)) * inv_ny;
-    *ux = x < 1.0f ? x : PN_ONE_MINUS_EPSILON_F;
-    *uy = y < 1.0f ? y : PN_ONE_MINUS_EPSILON_F;
+    float x = pn_fmaf(pn_rng_hi_odd24(b), step_x, x0), y = pn_fmaf(pn_rng_lo_odd24(b), step_y, y0);
+    /* min(x, 1 - eps): the same as x < 1 ? x : 1 - eps, written as one min instruction */
+    *ux = x < PN_ONE_MINUS_EPSILON_F ? x : PN_ONE_MINUS_EPSILON_F;
+    *uy = y < PN_ONE_MINUS_EPSILON_F ? y : PN_ONE_MINUS_EPSILON_F;
 }
 
 /* The grid shape used for `count` points: nx = largest divisor of count not above sqrt(count). */
