@@ -48,6 +48,11 @@ typedef struct pn_integrator {
      * (integrator_sa.c, docs/sampling.md s.3); 1 = pure solid-angle sampling. Set to
      * PN_SA_SWITCH_DEFAULT by pn_integrator_init; `render --solid-angle-switch R` overrides it. */
     double sa_switch_ratio;
+    /* Area sampling of one parallelogram light (integrator_area.c's fast case): stratified and
+     * independent points and their weights in single precision where that is safe (true, set
+     * by pn_integrator_init); false keeps double precision throughout (the tests compare the
+     * two). */
+    bool fast_float;
 } pn_integrator;
 
 /* The default of sa_switch_ratio, chosen by measurement (docs/sampling.md s.3). */

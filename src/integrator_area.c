@@ -229,11 +229,12 @@ typedef struct fan_point {
 /* Whether point x's weights may be computed in single precision: the pattern has a float form
  * (pattern.h), and the weight cx c / r^4 stays far inside float's range with a small relative
  * error. With h = |cos_y| |d| the distance of x from the light's plane and R = |o - x| + |e1| +
- * |e2| >= |d| over the light, r^4 lies in [h^4, R^4] and a weight is at most R c / h^4; the
- * rounding of d = (o - x) + s e1 + t e2 is ~6e-8 R, relative to r >= h at most 6e-8 R / h:
- * with h >= R / 100 a weight is off by < 3e-5 relative at worst (~1e-7 typically), zero-mean
- * rounding, not a bias a test of this project could see. Points nearer the light's plane
- * (grazing) and scenes at extreme scales keep double precision. */
+ * |e2| >= |d| over the light, r^4 lies in [h^4, R^4] and a weight is at most R c / h^4. The
+ * rounding of d = (o - x) + s e1 + t e2 is ~6e-8 R absolute, which matters where r ~ h << R
+ * (x just under the light): points with h < R / 100 keep double precision. Measured
+ * (test_fast_float): the float estimates agree with the double ones to ~1e-6 relative on the
+ * soft-shadow ground; without the h >= R / 100 rule, points 1e-3 .. 2e-2 under the light are
+ * off by up to 3e-5, and without the range rules a scene in units of 1e10 gives NaN. */
 static inline bool fan_fp32(double c, double area, double d0_length, double edges) {
     double h = c / area, R = d0_length + edges;
     double h4 = (h * h) * (h * h), R4 = (R * R) * (R * R);
@@ -300,7 +301,7 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
     const pn_light_info *li = &it->lights.info[0];
     const pn_prim *lp = fan_light(it, li);
     const bool stratified = pattern->kind == PN_PATTERN_STRATIFIED;
-    const bool float_kind = stratified || pattern->kind == PN_PATTERN_INDEPENDENT; /* pattern.h */
+    const bool float_kind = it->fast_float && (stratified || pattern->kind == PN_PATTERN_INDEPENDENT); /* pattern.h */
     pn_fan fan;
     fan_of(li, lp, &fan); /* the light's: the same for every point */
     const double edges = pn_length(fan.e1) + pn_length(fan.e2);

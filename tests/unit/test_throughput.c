@@ -483,8 +483,157 @@ static void test_pattern_halves(void **st) {
     if (chi2 > limit) fail_msg("independent pattern: chi2 %.1f over 16x16 cells > %.1f", chi2, limit);
 }
 
+/* The float forms of the pattern points (pattern.h): the odd integers 2h + 1 of each half's top
+ * 23 bits, exact in float; stratified points in their cell and below 1; independent float
+ * points uniform over a 16 x 16 grid (chi-square, 65536 points, p = 1e-6 as above). */
+static void test_pattern_float_forms(void **st) {
+    (void)st;
+    pn_rng r = pn_rng_make(pn_rng_key(78, 0, 0));
+    const double nx = 8.0, inv_nx = 1.0 / nx;
+    const float step = (float)(inv_nx * 0x1p-24);
+    for (int i = 0; i < 20000; ++i) {
+        uint64_t b = i == 0 ? 0 : i == 1 ? UINT64_MAX : pn_rng_next_bits(&r);
+        float hx = pn_rng_hi_odd24(b), hy = pn_rng_lo_odd24(b);
+        assert_true(hx == (float)(2.0 * (double)(b >> 41) + 1.0) && hy == (float)(2.0 * (double)((b >> 9) & 0x7FFFFF) + 1.0));
+        assert_true(hx * 0x1p-24f > 0.0f && hx * 0x1p-24f < 1.0f && hy * 0x1p-24f > 0.0f && hy * 0x1p-24f < 1.0f);
+        double col = (double)(i % 8), row = (double)((i / 8) % 8);
+        float x0 = (float)(col * inv_nx), y0 = (float)(row * inv_nx), ux, uy;
+        pn_pattern_stratified_jitter_f(x0, y0, pn_rng_input(b, (uint64_t)i), step, step, &ux, &uy);
+        assert_true(ux >= x0 && ux <= (float)((col + 1.0) * inv_nx) && ux < 1.0f);
+        assert_true(uy >= y0 && uy <= (float)((row + 1.0) * inv_nx) && uy < 1.0f);
+    }
+    enum { N = 65536, CELLS = 16 };
+    static int count[CELLS * CELLS];
+    memset(count, 0, sizeof count);
+    uint64_t z = pn_rng_input(pn_rng_key(9, 10, 12), 0);
+    for (int k = 0; k < N; ++k, z += PN_RNG_GAMMA) {
+        uint64_t b = pn_mix64(z);
+        float ux = pn_rng_hi_odd24(b) * 0x1p-24f, uy = pn_rng_lo_odd24(b) * 0x1p-24f;
+        ++count[(int)(uy * CELLS) * CELLS + (int)(ux * CELLS)];
+    }
+    double e = (double)N / (CELLS * CELLS), chi2 = 0.0;
+    for (int i = 0; i < CELLS * CELLS; ++i) chi2 += (count[i] - e) * (count[i] - e) / e;
+    double df = CELLS * CELLS - 1, h = 2.0 / (9.0 * df), zc = 4.753;
+    double limit = df * pow(1.0 - h + zc * sqrt(h), 3.0);
+    if (chi2 > limit) fail_msg("independent float pattern: chi2 %.1f over 16x16 cells > %.1f", chi2, limit);
+}
+
+/* The canonical soft-shadow scene at scale s (every length times s): irradiance is scale
+ * invariant, so with the same keys every scale must give the same estimates. */
+static int load_scaled(double sc, double tilt, pn_pattern pattern, pn_scene *s, pn_error *err) {
+    char json[4096];
+    snprintf(json, sizeof json,
+             "{\"format\":\"penumbra-scene/1\",\"camera\":{\"type\":\"orthographic\",\"eye\":[0,0,%.17g],"
+             "\"look_at\":[0,0,0],\"up\":[0,1,0],\"width\":%.17g,\"height\":%.17g},\"film\":{\"width\":8,\"height\":8},"
+             "\"materials\":{\"g\":{\"albedo\":[0.5,0.5,0.5]}},"
+             "\"shapes\":[{\"type\":\"parallelogram\",\"origin\":[%.17g,%.17g,0],\"edge1\":[%.17g,0,0],\"edge2\":[0,%.17g,0],\"material\":\"g\"},"
+             "{\"type\":\"parallelogram\",\"origin\":[%.17g,%.17g,%.17g],\"edge1\":[%.17g,0,0],\"edge2\":[0,%.17g,0],\"material\":\"g\"}],"
+             "\"lights\":[{\"type\":\"parallelogram\",\"origin\":[%.17g,%.17g,%.17g],\"edge1\":[0,%.17g,%.17g],\"edge2\":[%.17g,0,0],"
+             "\"radiance\":[20,20,20]}]}",
+             10 * sc, 4 * sc, 4 * sc, -2 * sc, -2 * sc, 4 * sc, 4 * sc, -0.0129 * sc, -0.2363 * sc, sc, 0.5 * sc, 0.5 * sc,
+             -0.5 * sc, -0.5 * sc, 2 * sc, sc, tilt * sc, sc);
+    if (pn_scene_load_string(json, "test_throughput", s, err)) return -1;
+    s->render.light_sampling = PN_LS_AREA;
+    s->render.pattern = pattern;
+    s->render.shadow_rays = 64;
+    return 0;
+}
+
+enum { FP_POINTS = 400 };
+
+/* Estimates at FP_POINTS ground points (a grid over the shadow and beyond, at scale sc) with
+ * the fast path's precision choice on or off; E (mean) and V (variance of the mean), channel 0. */
+static void estimates(double sc, pn_pattern pattern, bool fast_float, bool grazing, double *E, double *V) {
+    pn_scene s;
+    pn_error err = {0};
+    pn_world *w;
+    pn_integrator it;
+    const double tilt = grazing ? 0.7 : 0.0; /* grazing: a tilted light, so d's rounding shows */
+    if (load_scaled(sc, tilt, pattern, &s, &err)) fail_msg("scale %g: %s", sc, err.msg);
+    assert_int_equal(pn_world_build_ex(&s, PN_VIS_BRUTE_FORCE, &w, &err), 0);
+    assert_int_equal(pn_integrator_init(&it, &s, w, &s.render, PN_DISK_POLAR, PN_TRI_CONDITIONAL, &err), 0);
+    it.fast_float = fast_float;
+    pn_pattern_gen g;
+    pn_pattern_init(&g, pattern, s.render.shadow_rays, 0, false);
+    const double one[3] = {1.0, 1.0, 1.0};
+    for (int i0 = 0; i0 < FP_POINTS; i0 += 16) {
+        pn_shade_point pts[16];
+        pn_accum3 acc[16];
+        int m = FP_POINTS - i0 < 16 ? FP_POINTS - i0 : 16;
+        for (int k = 0; k < m; ++k) {
+            int i = i0 + k;
+            if (grazing) { /* free points under the light, just off its plane on the lit side */
+                const pn_vec3 o = pn_v3(-0.5, -0.5, 2.0), e1 = pn_v3(0, 1, tilt), e2 = pn_v3(1, 0, 0);
+                const pn_vec3 down = pn_normalize(pn_v3(0, tilt, -1)); /* the emitting side */
+                pn_vec3 q = pn_add(o, pn_add(pn_scale(e1, 0.025 + 0.0475 * (i % 20)), pn_scale(e2, 0.02 + 0.048 * (i / 20))));
+                q = pn_add(q, pn_scale(down, 1e-3 * (1 + i % 20))); /* h = 1e-3 .. 2e-2 < R / 100 */
+                pts[k] = (pn_shade_point){pn_scale(q, sc), pn_scale(down, -1.0), -1,
+                                          pn_rng_key(4, (uint64_t)i, 2), pn_rng_key(4, (uint64_t)i, 3), one};
+            } else
+                pts[k] = (pn_shade_point){pn_v3(sc * (-1.9 + 3.8 * (i % 20) / 19.0), sc * (-1.9 + 3.8 * (i / 20) / 19.0), 0.0),
+                                          pn_v3(0, 0, 1), 0, pn_rng_key(3, (uint64_t)i, 2), pn_rng_key(3, (uint64_t)i, 3), one};
+            pn_accum3_reset(&acc[k]);
+        }
+        pn_sample_counts cnt = {0};
+        pn_integrator_sample_points(&it, m, pts, &g, true, acc, &cnt);
+        for (int k = 0; k < m; ++k) {
+            double mean[3], var[3];
+            pn_accum3_moments(&acc[k], mean, var);
+            E[i0 + k] = mean[0], V[i0 + k] = var[0];
+        }
+    }
+    pn_integrator_free(&it);
+    pn_world_free(w);
+    pn_scene_free(&s);
+}
+
+/* The single-precision fast path against double precision, and across scales. The float points
+ * are the double ones rounded to 2^-24 (the same mixer outputs), and a weight's float rounding
+ * is ~1e-6 relative (fan_fp32), so each point's estimate must agree with the double path's to
+ * 1e-5 relative (the bound for points whose samples all decide alike; a sample whose occlusion
+ * decision flips between the two roundings lies within ~1e-7 of an occluder edge in the light's
+ * coordinates: probability ~1e-7 a sample, ~3e-3 over this test's 25600, which would fail it:
+ * the false-alarm rate). The variances of the mean agree to 1e-3 relative (differences of
+ * nearly equal samples). Scaled by 1e-12 or 1e12 the float weights would underflow or overflow
+ * (r^4 beyond float's range): the fast path must keep double there, and every scale gives the
+ * unscaled estimates to 1e-5. */
+static void test_fast_float(void **st) {
+    (void)st;
+    static double Ed[FP_POINTS], Vd[FP_POINTS], Ef[FP_POINTS], Vf[FP_POINTS];
+    const pn_pattern kinds[] = {PN_PATTERN_STRATIFIED, PN_PATTERN_INDEPENDENT};
+    for (int kd = 0; kd < 2; ++kd) {
+        /* Points near the light's plane keep double precision (fan_fp32: a float d would be
+         * off by ~6e-8 R relative to r >= h, too much where h << R). */
+        estimates(1.0, kinds[kd], false, true, Ed, Vd);
+        estimates(1.0, kinds[kd], true, true, Ef, Vf);
+        for (int i = 0; i < FP_POINTS; ++i)
+            if (!(fabs(Ef[i] - Ed[i]) <= 1e-5 * Ed[i] && Ed[i] > 0.0))
+                fail_msg("grazing point %d: %.17g, double %.17g", i, Ef[i], Ed[i]);
+        estimates(1.0, kinds[kd], false, false, Ed, Vd);
+        estimates(1.0, kinds[kd], true, false, Ef, Vf);
+        int lit = 0, differ = 0;
+        for (int i = 0; i < FP_POINTS; ++i) {
+            lit += Ed[i] > 0.0;
+            assert_true(fabs(Ef[i] - Ed[i]) <= 1e-5 * Ed[i]);
+            assert_true(fabs(Vf[i] - Vd[i]) <= 1e-3 * Vd[i] + 1e-12 * Ed[i] * Ed[i]);
+            differ += Ef[i] != Ed[i];
+        }
+        assert_true(lit > FP_POINTS / 2);
+        assert_true(differ > FP_POINTS / 2); /* the float path ran: its rounding shows */
+        const double scales[] = {1e-6, 1e-3, 1e3, 1e10};
+        for (int k = 0; k < 4; ++k) {
+            estimates(scales[k], kinds[kd], true, false, Ef, Vf);
+            for (int i = 0; i < FP_POINTS; ++i)
+                if (!(fabs(Ef[i] - Ed[i]) <= 1e-5 * Ed[i] + 1e-300))
+                    fail_msg("scale %g, point %d: %.17g, unscaled %.17g", scales[k], i, Ef[i], Ed[i]);
+        }
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_pattern_float_forms),
+        cmocka_unit_test(test_fast_float),
         cmocka_unit_test(test_lanes),
         cmocka_unit_test(test_accum_shortcuts),
         cmocka_unit_test(test_pattern_halves),
