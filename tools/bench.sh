@@ -44,11 +44,11 @@ def stats(paths, rays_key):
     return sps, cpu, runs
 sps, cpu, runs = stats(sorted(glob.glob(os.path.join(d, "run*.json"))), "shadow_rays")
 used = runs[0].get("visibility", vis)
-row = f"{os.path.basename(scene):<16} {vis + '=' + used if vis == 'auto' else vis:<11} {threads:>3} | {sps / 1e6:>9.1f} {1e-6 / cpu:>9.1f} {cpu * mhz * 1e6:>9.0f} |"
+row = f"{os.path.basename(scene):<16} {vis + '=' + used if vis == 'auto' else vis:<11} {threads:>3} | {sps / 1e6:>9.1f} {1e-6 / cpu:>9.1f} {cpu * mhz * 1e6:>9.1f} |"
 base = sorted(glob.glob(os.path.join(d, "base*.json")))
 if base:
     bsps, bcpu, _ = stats(base, "samples")
-    row += f" {bsps / 1e6:>9.1f} {1e-6 / bcpu:>9.1f} {bcpu * mhz * 1e6:>9.0f} | {bcpu / cpu:>6.2f}"
+    row += f" {bsps / 1e6:>9.1f} {1e-6 / bcpu:>9.1f} {bcpu * mhz * 1e6:>9.1f} | {bcpu / cpu:>6.2f}"
 else:
     row += f" {'-':>9} {'-':>9} {'-':>9} | {'-':>6}"
 print(row)
