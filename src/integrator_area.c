@@ -10,7 +10,9 @@
  * so the result does not depend on the block size or the thread count. With light selection
  * "all" (or a single light) each light gets one sample per pattern point, in a pass of its own;
  * a lone Lambertian parallelogram light takes the fan path (no 3D points, no division per
- * occluder), everything else the general per-sample path. */
+ * occluder), everything else the general per-sample path. The scene's only light being such a
+ * light, with brute-force visibility, is the fast case: sample_area_points (the end of this
+ * file) evaluates it for many shading points at once, in single precision where it may. */
 typedef struct area_pass {
     const pn_light_info *li; /* the light of every sample in the pass, or NULL: per sample */
     double pick;
@@ -207,9 +209,10 @@ PN_VECTOR_CLONES uint64_t pn_integrator_sample_area(const pn_integrator *it, pn_
  * whose samples form a fan, brute-force visibility. Stage by stage across the points: each
  * point's fan constants and its occluders' forms (the culled ones dropped) once, then per block
  * of samples the stratified cells once for all points, then each point's pattern points,
- * weights, occlusion and lanes, then the points' sums. Per point these are the operations of
- * pn_integrator_sample_area, in the same order (test_throughput, golden_exact): only the
- * bookkeeping between them is shared, and the points' independent chains interleave. */
+ * weights, occlusion and lanes, then the points' sums. pn_integrator_sample_area sends its one
+ * point of this case here too, so every path (tile rows, single pixels, probes) gives the same
+ * bits. A point in double precision gets the operations of the block path (pass_weights); one
+ * in single precision (fan_fp32) the float forms of its points and weights. */
 bool pn_integrator_area_points_apply(const pn_integrator *it) {
     return it->s.light_sampling == PN_LS_AREA && it->lights.n == 1 && fan_light(it, &it->lights.info[0]) &&
            pn_world_visibility(it->world) == PN_VIS_BRUTE_FORCE;
@@ -337,7 +340,7 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
             /* Its weights are all 0 (pass_weights): adding them to zero lanes with shift 0
              * leaves the lanes as they are. */
             if (!(f->c > 0.0)) continue;
-            const uint64_t key = keyed ? keyed->key : pts[i].shadow_key;
+            const uint64_t key = pts[i].shadow_key;
             if (f->fp32) {
                 uint64_t z = pn_rng_input(key, (uint64_t)k0);
                 if (stratified)
