@@ -218,11 +218,11 @@ bool pn_integrator_area_points_apply(const pn_integrator *it) {
            pn_world_visibility(it->world) == PN_VIS_BRUTE_FORCE;
 }
 
-enum { POINTS = PN_FAN_POINTS, POOL = 4 * POINTS }; /* points per stage pass; forms kept: 4 a point */
+enum { POINTS = PN_FAN_POINTS, KEPT = 4 }; /* points per stage pass; occluder forms kept a point */
 
 typedef struct fan_point {
     double c;       /* the weights' factor; <= 0: x sees the light's back, every weight 0 */
-    int occ0, nocc; /* its occluders' forms pool[occ0 .. occ0+nocc-1]; nocc < 0: pn_occlude_fan */
+    int nocc;       /* its occluders' forms, kept[i][0 .. nocc-1]; nocc < 0: pn_occlude_fan */
     bool fp32;      /* points and weights in single precision (fan_fp32) */
     float d0[3], cx[3], cf; /* fan_weights_f's constants: o - x, n.(o - x), n.e1, n.e2, c */
     pn_lanes lanes;
@@ -263,23 +263,24 @@ static inline __attribute__((always_inline)) void fan_weights_f(const fan_point 
     }
 }
 
-/* The occluder forms of the live points (c > 0) that survive culling, into the pool, each
- * primitive's for all points in one call; a point whose forms do not fit (or any point, when
+/* The occluder forms of the live points (c > 0) that survive culling, into kept[i], each
+ * primitive's for all points in one call; a point whose forms do not fit (or every point, when
  * a sphere needs the general test) gets nocc = -1: it uses pn_occlude_fan, which decides
  * alike. */
 static void keep_occluders(const pn_world *w, int m, const pn_shade_point *pts, const pn_fan *fan,
-                           pn_fan_occluder *pool, fan_point *fp) {
+                           pn_fan_occluder kept[][KEPT], fan_point *fp) {
     const pn_prim *prims = pn_world_prims(w);
     size_t np = pn_world_prim_count(w);
     double px[POINTS], py[POINTS], pz[POINTS];
     for (int i = 0; i < m; ++i) px[i] = pts[i].x.x, py[i] = pts[i].x.y, pz[i] = pts[i].x.z;
-    bool sphere = false;
-    for (size_t j = 0; j < np; ++j) sphere |= prims[j].type == PN_PRIM_SPHERE;
     int count[POINTS] = {0};
-    pn_fan_occluder *mine[POINTS];
-    for (int i = 0; i < m; ++i) mine[i] = pool + i * (POOL / POINTS);
-    for (size_t j = 0; j < np && !sphere; ++j) {
+    bool sphere = false;
+    for (size_t j = 0; j < np; ++j) {
         if ((int32_t)j == fan->target) continue;
+        if (prims[j].type == PN_PRIM_SPHERE) {
+            sphere = true;
+            break;
+        }
         bool wanted = false; /* by a live point not lying on it (a row of the ground: none) */
         for (int i = 0; i < m; ++i) wanted |= (int32_t)j != pts[i].self && fp[i].c > 0.0;
         if (!wanted) continue;
@@ -287,14 +288,11 @@ static void keep_occluders(const pn_world *w, int m, const pn_shade_point *pts, 
         pn_fan_occluder_forms(&prims[j], fan, m, px, py, pz, &fo);
         for (int i = 0; i < m; ++i) {
             if (!fo.keep[i] || (int32_t)j == pts[i].self || !(fp[i].c > 0.0)) continue;
-            if (count[i] < POOL / POINTS) pn_fan_forms_get(&fo, i, &mine[i][count[i]]);
+            if (count[i] < KEPT) pn_fan_forms_get(&fo, i, &kept[i][count[i]]);
             ++count[i];
         }
     }
-    for (int i = 0; i < m; ++i) {
-        fp[i].occ0 = i * (POOL / POINTS);
-        fp[i].nocc = sphere || count[i] > POOL / POINTS ? -1 : count[i];
-    }
+    for (int i = 0; i < m; ++i) fp[i].nocc = sphere || count[i] > KEPT ? -1 : count[i];
 }
 
 /* keyed: for m = 1, the point's pattern already keyed (pn_integrator_sample_area), else NULL. */
@@ -309,7 +307,7 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
     fan_of(li, lp, &fan); /* the light's: the same for every point */
     const double edges = pn_length(fan.e1) + pn_length(fan.e2);
     fan_point fp[POINTS];
-    pn_fan_occluder pool[POOL];
+    pn_fan_occluder kept[POINTS][KEPT];
     for (int i = 0; i < m; ++i) {
         fan_point *f = &fp[i];
         f->c = fan_factor(li, lp, 1.0, pts[i].x);
@@ -321,7 +319,7 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
         f->cx[0] = (float)pn_dot(n, d0), f->cx[1] = (float)pn_dot(n, fan.e1), f->cx[2] = (float)pn_dot(n, fan.e2);
         f->cf = (float)f->c;
     }
-    keep_occluders(it->world, m, pts, &fan, pool, fp);
+    keep_occluders(it->world, m, pts, &fan, kept, fp);
     const float e[6] = {(float)fan.e1.x, (float)fan.e1.y, (float)fan.e1.z,
                         (float)fan.e2.x, (float)fan.e2.y, (float)fan.e2.z};
     const double nx = pattern->nx, inv_nx = pattern->inv_nx, inv_ny = pattern->inv_ny;
@@ -370,7 +368,7 @@ PN_VECTOR_CLONES static void sample_area_points(const pn_integrator *it, int m, 
             }
             if (f->nocc < 0) pn_occlude_fan(it->world, pts[i].x, pts[i].self, &fan, nb, ux, uy, w);
             else
-                for (int o = 0; o < f->nocc; ++o) pn_fan_occluder_apply(&pool[f->occ0 + o], nb, ux, uy, w);
+                for (int o = 0; o < f->nocc; ++o) pn_fan_occluder_apply(&kept[i][o], nb, ux, uy, w);
             if (k0 == 0) f->k = w[0];
             pn_lanes_add(&f->lanes, w, nb, f->k);
         }

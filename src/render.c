@@ -260,14 +260,11 @@ PN_VECTOR_CLONES static void render_row_spp1(job *jb, int i0, int i1, int j, til
             pn_accum3_add_constant(&acc[k], eh[k].v, (uint64_t)s->shadow_rays);
         }
     }
-    if (m == n) {
-        pn_integrator_sample_points(jb->it, m, pts, &jb->shadow_pat, !s->fixed_pattern, acc, &tc->cnt);
-    } else if (m > 0) {
-        pn_accum3 sub[TILE];
-        for (int i = 0; i < m; ++i) pn_accum3_reset(&sub[i]);
-        pn_integrator_sample_points(jb->it, m, pts, &jb->shadow_pat, !s->fixed_pattern, sub, &tc->cnt);
-        for (int i = 0; i < m; ++i) acc[at[i]] = sub[i];
-    }
+    /* Into the shading points' own (reset) accumulators, then to their pixels. */
+    pn_accum3 sub[TILE];
+    for (int i = 0; i < m; ++i) pn_accum3_reset(&sub[i]);
+    pn_integrator_sample_points(jb->it, m, pts, &jb->shadow_pat, !s->fixed_pattern, sub, &tc->cnt);
+    for (int i = 0; i < m; ++i) acc[at[i]] = sub[i];
     if (jb->plant >= (int64_t)p0 && jb->plant < (int64_t)(p0 + (uint64_t)n))
         pn_accum3_add(&acc[jb->plant - (int64_t)p0], (const double[3]){NAN, 0.0, 0.0});
     for (int k = 0; k < n; ++k) {
