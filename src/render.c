@@ -18,6 +18,7 @@
 #include "progress.h"
 #include "rng.h"
 #include "simd.h"
+#include "threads.h"
 
 #define TILE PN_RENDER_TILE
 _Static_assert(PN_RENDER_TILE <= PN_EYE_ROW_MAX, "a tile row is one eye_rows call");
@@ -380,7 +381,7 @@ static int run(job *jb, int threads, pn_render_stats *st, pn_error *err) {
     if (!tids) return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %d threads", threads);
     int started = 0;
     for (; started < threads - 1; ++started)
-        if (pthread_create(&tids[started], NULL, worker, jb) != 0) break;
+        if (pn_thread_start(&tids[started], started, worker, jb) != 0) break;
     if (jb->progress.enabled) {
         /* The calling thread draws the bar and works between draws. */
         tile_counts tc = {.first_bad = -1};

@@ -25,6 +25,7 @@
 
 #include "camera.h"
 #include "scene.h"
+#include "threads.h"
 
 enum { MASK_CAMERA = 1, MASK_SHADOW = 2 };
 
@@ -193,8 +194,10 @@ int main(int argc, char **argv) {
 
     double w0 = now(CLOCK_MONOTONIC), c0 = now(CLOCK_PROCESS_CPUTIME_ID);
     pthread_t tid[256];
-    for (int t = 0; t < threads; ++t) pthread_create(&tid[t], NULL, worker, &jb);
-    for (int t = 0; t < threads; ++t) pthread_join(tid[t], NULL);
+    /* As penumbra's render: threads - 1 started (placed alike, threads.h), the caller the last. */
+    for (int t = 0; t < threads - 1; ++t) pn_thread_start(&tid[t], t, worker, &jb);
+    worker(&jb);
+    for (int t = 0; t < threads - 1; ++t) pthread_join(tid[t], NULL);
     double wall = now(CLOCK_MONOTONIC) - w0, cpu = now(CLOCK_PROCESS_CPUTIME_ID) - c0;
     double samples = (double)width * height * spr;
     printf("{\"samples\": %.0f, \"wall_seconds\": %.6f, \"cpu_seconds\": %.6f, \"samples_per_second\": %.6g, \"mean\": %.6g}\n",
