@@ -46,10 +46,14 @@ typedef struct job {
     double (*E)[3], (*se)[3];
     size_t nprobes;
     size_t nitems, tiles_x;
-    atomic_size_t next;
-    atomic_uint_fast64_t eye_rays, shadow_rays, fallbacks, switched;
+    /* The counters the threads write, each tile (next) or once (the sums), on cache lines of
+     * their own, away from the fields every pixel reads (~1 % of a 2-thread frame). */
+    _Alignas(64) atomic_size_t next;
+    _Alignas(64) atomic_uint_fast64_t eye_rays;
+    atomic_uint_fast64_t shadow_rays, fallbacks, switched;
     atomic_uint_fast64_t bad_samples, bad_pixels;
     atomic_int_fast64_t first_bad;
+    _Alignas(64) char read_mostly; /* the fields below: read by every pixel */
     int64_t plant;        /* pixel (probe) that gets a planted NaN sample, or -1 */
     uint64_t seed_hash;   /* the seed stage of every stream key (rng.h), hashed once */
     pn_pattern_gen shadow_pat, eye_pat; /* shapes set up once; each stream re-keys a copy */
@@ -74,7 +78,9 @@ static void note_bad_pixel(tile_counts *tc, int64_t pixel) {
     if (tc->first_bad < 0 || pixel < tc->first_bad) tc->first_bad = pixel;
 }
 
+/* Called once by each thread, at its end: its streaming stores are fenced here too (simd.h). */
 static void job_add_counts(job *jb, const tile_counts *tc) {
+    pn_stream_fence();
     atomic_fetch_add(&jb->eye_rays, tc->eye);
     atomic_fetch_add(&jb->shadow_rays, tc->cnt.rays);
     atomic_fetch_add(&jb->fallbacks, tc->cnt.fallbacks);
@@ -192,9 +198,11 @@ static void eye_samples(job *jb, uint64_t pixel, int e, shade_keys key, const ey
     if (jb->plant == (int64_t)pixel && e == 0) pn_accum3_add(eye, (const double[3]){NAN, 0.0, 0.0});
 }
 
-/* The pixel's estimate into the image planes: value and variance as floats, non-finite counted. */
-static inline void put_pixel(job *jb, uint64_t pixel, const double mean[3], const double var[3], tile_counts *tc) {
-    float *rgb = jb->img->rgb + 3 * (size_t)pixel, *vo = jb->img->var + 3 * (size_t)pixel;
+/* Pixel `pixel`'s estimate into rgb[0..2] and vo[0..2] of its row's buffers (run_tile stores
+ * the row to the image planes): value and variance as floats, non-finite counted. */
+static inline void row_pixel(job *jb, uint64_t pixel, const double mean[3], const double var[3], float *rgb,
+                             float *vo, tile_counts *tc) {
+    (void)jb; /* read by the assert only */
     bool finite = true;
     for (int c = 0; c < 3; ++c) {
         rgb[c] = (float)mean[c];
@@ -227,8 +235,9 @@ PN_VECTOR_CLONES static void row_keys(const job *jb, uint64_t p0, int n, uint64_
  * pixels are independent, so the core overlaps them; one pixel at a time, each pixel's scalar
  * head (keys, eye ray) and tail (moments waiting on the last lane sums, stores) were one long
  * dependency chain between shadow-sample loops. The same operations per pixel as the general
- * path of render_pixel (the same bits: test_throughput, golden_exact). */
-PN_VECTOR_CLONES static void render_row_spp1(job *jb, int i0, int i1, int j, tile_counts *tc) {
+ * path of render_pixel (the same bits: test_throughput, golden_exact). Into the row's buffers
+ * rgb and vo (3 floats a pixel). */
+PN_VECTOR_CLONES static void render_row_spp1(job *jb, int i0, int i1, int j, float *rgb, float *vo, tile_counts *tc) {
     const pn_render_settings *s = &jb->it->s;
     const int n = i1 - i0;
     const uint64_t p0 = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i0;
@@ -276,12 +285,12 @@ PN_VECTOR_CLONES static void render_row_spp1(job *jb, int i0, int i1, int j, til
         if (acc[k].n == jb->pixel_n && jb->pixel_n >= 2) pn_accum3_moments_inv(&acc[k], jb->inv_n, jb->inv_n1, mean, var);
         else pn_accum3_moments(&acc[k], mean, var);
         if (!finite3(mean)) ++tc->bad_samples;
-        put_pixel(jb, p0 + (uint64_t)k, mean, var, tc);
+        row_pixel(jb, p0 + (uint64_t)k, mean, var, &rgb[3 * k], &vo[3 * k], tc);
     }
 }
 
-/* A pixel with spp >= 2 eye rays. */
-static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
+/* A pixel with spp >= 2 eye rays, into rgb[0..2] and vo[0..2] of its row's buffers. */
+static void render_pixel(job *jb, int i, int j, float *rgb, float *vo, tile_counts *tc) {
     const pn_render_settings *s = &jb->it->s;
     uint64_t pixel = (uint64_t)j * (uint64_t)jb->cam.width + (uint64_t)i;
     uint64_t ph = pixel_hash(jb, pixel);
@@ -311,7 +320,7 @@ static void render_pixel(job *jb, int i, int j, tile_counts *tc) {
     double unused[3];
     pn_accum3_moments(&replicas, mean, var);
     if (!jittered) pn_accum3_moments(&pooled, unused, var);
-    put_pixel(jb, pixel, mean, var, tc);
+    row_pixel(jb, pixel, mean, var, rgb, vo, tc);
 }
 
 static void run_tile(job *jb, size_t t, tile_counts *tc) {
@@ -319,9 +328,15 @@ static void run_tile(job *jb, size_t t, tile_counts *tc) {
     int x1 = (tx + 1) * TILE < jb->cam.width ? (tx + 1) * TILE : jb->cam.width;
     int y1 = (ty + 1) * TILE < jb->cam.height ? (ty + 1) * TILE : jb->cam.height;
     for (int j = ty * TILE; j < y1; ++j) {
-        if (jb->it->s.spp == 1) render_row_spp1(jb, tx * TILE, x1, j, tc);
+        float rgb[3 * TILE], vo[3 * TILE];
+        int i0 = tx * TILE, n = x1 - i0;
+        if (jb->it->s.spp == 1) render_row_spp1(jb, i0, x1, j, rgb, vo, tc);
         else
-            for (int i = tx * TILE; i < x1; ++i) render_pixel(jb, i, j, tc);
+            for (int i = i0; i < x1; ++i) render_pixel(jb, i, j, &rgb[3 * (i - i0)], &vo[3 * (i - i0)], tc);
+        /* The row into the image with streaming stores (simd.h says why). */
+        size_t p0 = (size_t)j * (size_t)jb->cam.width + (size_t)i0;
+        pn_stream_floats(jb->img->rgb + 3 * p0, rgb, 3 * n);
+        pn_stream_floats(jb->img->var + 3 * p0, vo, 3 * n);
     }
     jb->done[t] = 1;
     pn_progress_add(&jb->progress, (uint64_t)(x1 - tx * TILE) * (uint64_t)(y1 - ty * TILE));

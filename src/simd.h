@@ -26,4 +26,31 @@
 #define pn_fmaf(a, b, c) fmaf((a), (b), (c))
 #endif
 
+
+/* Streaming (non-temporal) stores of finished output: the render's image rows, written once and
+ * not read again until the file is written. A plain store first reads the line it writes (read
+ * for ownership); measured on this 2-vCPU VM, with two threads those reads cost 25-30 % of a
+ * soft-shadow frame's CPU time (two one-thread processes lose nothing), and streaming stores
+ * take it back (README, Performance). pn_stream_floats copies n floats from src to dst: in
+ * 16-byte streaming stores when dst is 16-byte aligned and n a multiple of 4, else a plain copy.
+ * They are weakly ordered: a thread calls pn_stream_fence after its last one, before another
+ * thread may read what it wrote (the render: each worker at its end; pthread_join then orders
+ * the fence before the caller's reads). */
+#include <stdint.h>
+#include <string.h>
+#if defined(__x86_64__) || defined(__SSE2__)
+#include <xmmintrin.h>
+static inline void pn_stream_floats(float *dst, const float *src, int n) {
+    if (((uintptr_t)dst & 15) != 0 || (n & 3) != 0) {
+        memcpy(dst, src, sizeof(float) * (size_t)n);
+        return;
+    }
+    for (int q = 0; q < n; q += 4) _mm_stream_ps(dst + q, _mm_loadu_ps(src + q));
+}
+static inline void pn_stream_fence(void) { _mm_sfence(); }
+#else
+static inline void pn_stream_floats(float *dst, const float *src, int n) { memcpy(dst, src, sizeof(float) * (size_t)n); }
+static inline void pn_stream_fence(void) {}
+#endif
+
 #endif

@@ -18,6 +18,7 @@
 #include "test_scene_util.h"
 
 #include "render.h"
+#include "simd.h"
 
 #define Z_OK 4.5
 
@@ -350,19 +351,26 @@ static void test_deterministic_across_threads(void **st) {
     pn_scene s;
     pn_error err = {0};
     assert_int_equal(pn_scene_load(PN_SOURCE_DIR "/scenes/two_lights.json", &s, &err), 0);
-    s.film.width = 37, s.film.height = 29; /* tiles that do not divide the film */
     s.render.pixel_sampling = PN_PIXEL_JITTERED;
     pn_image ref;
     pn_render_stats rs;
-    render(&s, 1, &ref, &rs);
-    int counts[] = {2, 3, 8};
-    for (int k = 0; k < 3; ++k) {
-        pn_image img;
-        render(&s, counts[k], &img, &rs);
-        size_t bytes = pn_image_plane_floats(&img) * sizeof(float);
-        assert_memory_equal(ref.rgb, img.rgb, bytes);
-        assert_memory_equal(ref.var, img.var, bytes);
-        pn_image_free(&img);
+    /* Tiles that do not divide the film; rows whose start is 16-byte aligned in the image
+     * (width 48: the streaming stores, simd.h) or not (37: plain copies); the spp-1 row path
+     * and the per-pixel one. */
+    const int widths[2] = {37, 48}, spps[2] = {s.render.spp, 1};
+    for (int v = 0; v < 4; ++v) {
+        s.film.width = widths[v % 2], s.film.height = 29, s.render.spp = spps[v / 2];
+        render(&s, 1, &ref, &rs);
+        int counts[] = {2, 3, 8};
+        for (int k = 0; k < 3; ++k) {
+            pn_image img;
+            render(&s, counts[k], &img, &rs);
+            size_t bytes = pn_image_plane_floats(&img) * sizeof(float);
+            assert_memory_equal(ref.rgb, img.rgb, bytes);
+            assert_memory_equal(ref.var, img.var, bytes);
+            pn_image_free(&img);
+        }
+        if (v < 3) pn_image_free(&ref);
     }
     /* A different seed gives a different image (the seed is used). */
     s.render.seed += 1;
@@ -372,6 +380,24 @@ static void test_deterministic_across_threads(void **st) {
     pn_image_free(&other);
     pn_image_free(&ref);
     pn_scene_free(&s);
+}
+
+/* pn_stream_floats (simd.h) copies exactly, aligned or not, any count, touching nothing else. */
+static void test_stream_floats(void **st) {
+    (void)st;
+    _Alignas(64) float dst[80], src[80];
+    for (int i = 0; i < 80; ++i) src[i] = (float)i + 0.25f;
+    const int offsets[3] = {0, 1, 4}, counts[4] = {48, 47, 4, 1};
+    for (int o = 0; o < 3; ++o)
+        for (int c = 0; c < 4; ++c) {
+            for (int i = 0; i < 80; ++i) dst[i] = -1.0f;
+            pn_stream_floats(dst + offsets[o], src, counts[c]);
+            pn_stream_fence();
+            for (int i = 0; i < 80; ++i) {
+                int k = i - offsets[o];
+                assert_true(dst[i] == (k >= 0 && k < counts[c] ? src[k] : -1.0f));
+            }
+        }
 }
 
 /* Every canonical scene renders with every estimator: finite values, variance >= 0, some light. */
@@ -417,7 +443,7 @@ int main(void) {
         cmocka_unit_test(test_sphere_light),                cmocka_unit_test(test_triangle_and_mesh_lights),
         cmocka_unit_test(test_sidedness),                   cmocka_unit_test(test_occlusion),
         cmocka_unit_test(test_light_selection),             cmocka_unit_test(test_solid_angle_fallback),             cmocka_unit_test(test_render_pixel_below_light),
-        cmocka_unit_test(test_deterministic_across_threads), cmocka_unit_test(test_canonical_scenes_render),
+        cmocka_unit_test(test_deterministic_across_threads), cmocka_unit_test(test_stream_floats), cmocka_unit_test(test_canonical_scenes_render),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
