@@ -53,6 +53,7 @@ typedef struct job {
     atomic_uint_fast64_t shadow_rays, fallbacks, switched;
     atomic_uint_fast64_t bad_samples, bad_pixels;
     atomic_int_fast64_t first_bad;
+    atomic_uint_fast64_t cpu_ns; /* the threads' CPU time in the job, each thread's own clock */
     _Alignas(64) char read_mostly; /* the fields below: read by every pixel */
     int64_t plant;        /* pixel (probe) that gets a planted NaN sample, or -1 */
     uint64_t seed_hash;   /* the seed stage of every stream key (rng.h), hashed once */
@@ -60,7 +61,7 @@ typedef struct job {
     uint64_t pixel_n;     /* spp 1: the usual sample count of a pixel, and its reciprocals */
     double inv_n, inv_n1; /* (pn_accum3_moments_inv; 0 when pixel_n < 2) */
     unsigned char *done;  /* done[item] = 1 once the item is finished (each written by one thread) */
-    pn_progress progress;
+    _Alignas(64) pn_progress progress; /* its counter is written each tile: a line of its own */
 } job;
 
 /* What a thread's tiles (probe blocks) add to the job's counters (worker: added once). */
@@ -76,6 +77,14 @@ static bool finite3(const double v[3]) { return isfinite(v[0]) && isfinite(v[1])
 static void note_bad_pixel(tile_counts *tc, int64_t pixel) {
     ++tc->bad_pixels;
     if (tc->first_bad < 0 || pixel < tc->first_bad) tc->first_bad = pixel;
+}
+
+/* The calling thread's CPU time since its clock read c0, into the job's. Each thread reads
+ * its own clock: the process clock, read while a worker runs on the other CPU, can be behind
+ * by up to a scheduler tick for it (measured: 3 ms short of a 22 ms two-thread frame). */
+static void add_cpu(job *jb, double c0) {
+    double s = now(CLOCK_THREAD_CPUTIME_ID) - c0;
+    atomic_fetch_add(&jb->cpu_ns, (uint_fast64_t)(s > 0.0 ? s * 1e9 + 0.5 : 0.0));
 }
 
 /* Called once by each thread, at its end: its streaming stores are fenced here too (simd.h). */
@@ -382,34 +391,43 @@ static bool run_next(job *jb, tile_counts *tc) {
 static void *worker(void *arg) {
     job *jb = arg;
     tile_counts tc = {.first_bad = -1};
+    double c0 = now(CLOCK_THREAD_CPUTIME_ID);
     while (run_next(jb, &tc)) {
     }
+    add_cpu(jb, c0);
     job_add_counts(jb, &tc);
     return NULL;
 }
 
-static int run(job *jb, int threads, pn_render_stats *st, pn_error *err) {
-    double w0 = now(CLOCK_MONOTONIC), c0 = now(CLOCK_PROCESS_CPUTIME_ID);
+static void team_work(void *jb) { worker(jb); }
+
+/* The workers a job of nitems items gets beside the caller: threads - 1, at most nitems - 1. */
+static int team_size(int threads, size_t nitems) {
     if (threads < 1) threads = 1;
-    if ((size_t)threads > jb->nitems) threads = (int)(jb->nitems ? jb->nitems : 1);
-    pthread_t *tids = calloc((size_t)threads, sizeof *tids);
-    if (!tids) return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %d threads", threads);
-    int started = 0;
-    for (; started < threads - 1; ++started)
-        if (pn_thread_start(&tids[started], started, worker, jb) != 0) break;
+    if ((size_t)threads > nitems) threads = (int)(nitems ? nitems : 1);
+    return threads - 1;
+}
+
+/* Runs the job on the team's workers (started by the caller before its set-up: threads.h) and
+ * the calling thread; the timed window opens when the workers are released and closes when the
+ * last item is done. */
+static void run(job *jb, pn_team *team, pn_render_stats *st) {
+    double w0 = now(CLOCK_MONOTONIC);
+    pn_team_run(team, team_work, jb);
     if (jb->progress.enabled) {
         /* The calling thread draws the bar and works between draws. */
         tile_counts tc = {.first_bad = -1};
+        double c0 = now(CLOCK_THREAD_CPUTIME_ID);
         while (run_next(jb, &tc)) pn_progress_draw(&jb->progress);
+        add_cpu(jb, c0);
         job_add_counts(jb, &tc);
     } else {
         worker(jb);
     }
-    for (int k = 0; k < started; ++k) pthread_join(tids[k], NULL);
-    free(tids);
+    pn_team_wait(team);
     pn_progress_finish(&jb->progress);
     st->wall_s = now(CLOCK_MONOTONIC) - w0;
-    st->cpu_s = now(CLOCK_PROCESS_CPUTIME_ID) - c0;
+    st->cpu_s = 1e-9 * (double)atomic_load(&jb->cpu_ns);
     st->eye_rays = atomic_load(&jb->eye_rays);
     st->shadow_rays = atomic_load(&jb->shadow_rays);
     st->fallbacks = atomic_load(&jb->fallbacks);
@@ -422,7 +440,6 @@ static int run(job *jb, int threads, pn_render_stats *st, pn_error *err) {
     st->items_total = jb->nitems;
     st->items_done = 0;
     for (size_t t = 0; t < jb->nitems; ++t) st->items_done += jb->done[t];
-    return 0;
 }
 
 /* PENUMBRA_PLANT_NONFINITE=X,Y (render.h): the pixel index, -1 when unset. */
@@ -457,6 +474,7 @@ static void job_init(job *jb, const pn_integrator *it, size_t nitems, uint64_t u
     atomic_init(&jb->bad_samples, 0);
     atomic_init(&jb->bad_pixels, 0);
     atomic_init(&jb->first_bad, -1);
+    atomic_init(&jb->cpu_ns, 0);
     jb->plant = -1;
     const pn_render_settings *s = &it->s;
     jb->seed_hash = pn_rng_key_a(s->seed);
@@ -474,15 +492,21 @@ int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *
     const pn_scene *scene = it->scene;
     int64_t plant;
     if (planted_pixel(scene->film.width, scene->film.height, &plant, err)) return -1;
-    if (pn_image_alloc(out, scene->film.width, scene->film.height, true, err)) return -1;
-    job jb;
     size_t tiles_x = (size_t)(scene->film.width + TILE - 1) / TILE;
     size_t tiles_y = (size_t)(scene->film.height + TILE - 1) / TILE;
+    pn_team team; /* started first: the workers' start overlaps the image's allocation */
+    pn_team_start(&team, team_size(threads, tiles_x * tiles_y));
+    if (pn_image_alloc(out, scene->film.width, scene->film.height, true, err)) {
+        pn_team_end(&team);
+        return -1;
+    }
+    job jb;
     job_init(&jb, it, tiles_x * tiles_y, (uint64_t)scene->film.width * (uint64_t)scene->film.height, "render", quiet);
     jb.tiles_x = tiles_x;
     jb.img = out;
     jb.plant = plant;
     if (!(jb.done = calloc(jb.nitems, 1))) {
+        pn_team_end(&team);
         pn_image_free(out);
         return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu tiles", jb.nitems);
     }
@@ -491,11 +515,8 @@ int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *
     st->variance_estimator = s->pixel_sampling == PN_PIXEL_CENTER ? "pooled"
                              : s->spp >= 2                         ? "between-eye-rays"
                                                                    : "shadow-only";
-    if (run(&jb, threads, st, err)) {
-        free(jb.done);
-        pn_image_free(out);
-        return -1;
-    }
+    run(&jb, &team, st);
+    pn_team_end(&team);
     /* Tiles never started (a stop was requested): value 0, variance +inf = "no information". */
     st->pixels_total = (uint64_t)out->width * (uint64_t)out->height;
     st->pixels_done = 0;
@@ -529,13 +550,16 @@ int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, 
     st->variance_estimator = "pooled";
     if (!(jb.done = calloc(jb.nitems ? jb.nitems : 1, 1)))
         return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu probe blocks", jb.nitems);
-    int rc = run(&jb, threads, st, err);
+    pn_team team;
+    pn_team_start(&team, team_size(threads, jb.nitems));
+    run(&jb, &team, st);
+    pn_team_end(&team);
     st->pixels_total = n;
     st->pixels_done = 0;
     for (size_t b = 0; b < jb.nitems; ++b)
         if (jb.done[b]) st->pixels_done += ((b + 1) * PROBE_BLOCK < n ? (b + 1) * PROBE_BLOCK : n) - b * PROBE_BLOCK;
     free(jb.done);
-    return rc;
+    return 0;
 }
 
 /* ---- memory estimate ------------------------------------------------------------------------- */

@@ -3,7 +3,15 @@
 #include "threads.h"
 
 #include <sched.h>
+#include <stdatomic.h>
 #include <stdlib.h>
+#include <time.h>
+#if defined(__x86_64__) || defined(__SSE2__)
+#include <emmintrin.h>
+#define cpu_relax() _mm_pause()
+#else
+#define cpu_relax() ((void)0)
+#endif
 
 #if defined(__linux__) && defined(__GLIBC__)
 typedef struct start {
@@ -57,3 +65,89 @@ int pn_thread_start(pthread_t *t, int index, void *(*fn)(void *), void *arg) {
     return pthread_create(t, NULL, fn, arg);
 }
 #endif
+
+static double seconds(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Spins until *flag >= want for up to `ms` milliseconds; whether it got there. */
+static int spin_until(_Atomic int *flag, int want, double ms) {
+    double until = -1.0;
+    for (unsigned k = 0;; ++k) {
+        if (atomic_load_explicit(flag, memory_order_acquire) >= want) return 1;
+        cpu_relax();
+        if ((k & 255) == 255) {
+            double t = seconds();
+            if (until < 0.0) until = t + 1e-3 * ms;
+            else if (t > until) return 0;
+        }
+    }
+}
+
+static void *team_worker(void *p) {
+    pn_team *t = p;
+    if (!spin_until(&t->go, 1, PN_TEAM_SPIN_MS)) {
+        pthread_mutex_lock(&t->mutex);
+        while (t->state == 0) pthread_cond_wait(&t->cond, &t->mutex);
+        pthread_mutex_unlock(&t->mutex);
+    }
+    pthread_mutex_lock(&t->mutex);
+    int run = t->state == 1;
+    pthread_mutex_unlock(&t->mutex);
+    if (!run) return NULL;
+    t->fn(t->arg);
+    pthread_mutex_lock(&t->mutex);
+    if (++t->finished == t->n) pthread_cond_broadcast(&t->cond);
+    atomic_store_explicit(&t->done, t->finished, memory_order_release);
+    pthread_mutex_unlock(&t->mutex);
+    return NULL;
+}
+
+void pn_team_start(pn_team *t, int workers) {
+    t->n = 0, t->state = 0, t->finished = 0, t->fn = NULL, t->arg = NULL;
+    atomic_init(&t->go, 0);
+    atomic_init(&t->done, 0);
+    pthread_mutex_init(&t->mutex, NULL);
+    pthread_cond_init(&t->cond, NULL);
+    t->tid = workers > 0 ? calloc((size_t)workers, sizeof *t->tid) : NULL;
+    if (!t->tid) return;
+    /* t->n grows as threads start: a worker compares `finished` with it only after
+     * pn_team_run, by when every start is done. */
+    for (int k = 0; k < workers; ++k) {
+        if (pn_thread_start(&t->tid[k], k, team_worker, t) != 0) break;
+        t->n = k + 1;
+    }
+}
+
+void pn_team_run(pn_team *t, void (*fn)(void *), void *arg) {
+    pthread_mutex_lock(&t->mutex);
+    t->fn = fn, t->arg = arg, t->state = 1;
+    atomic_store_explicit(&t->go, 1, memory_order_release);
+    pthread_cond_broadcast(&t->cond);
+    pthread_mutex_unlock(&t->mutex);
+}
+
+void pn_team_wait(pn_team *t) {
+    /* The workers end within about one work item of the caller: spin for that long first. */
+    if (spin_until(&t->done, t->n, 0.2)) return;
+    pthread_mutex_lock(&t->mutex);
+    while (t->finished < t->n) pthread_cond_wait(&t->cond, &t->mutex);
+    pthread_mutex_unlock(&t->mutex);
+}
+
+void pn_team_end(pn_team *t) {
+    pthread_mutex_lock(&t->mutex);
+    if (t->state == 0) {
+        t->state = 2;
+        atomic_store_explicit(&t->go, 2, memory_order_release);
+        pthread_cond_broadcast(&t->cond);
+    }
+    pthread_mutex_unlock(&t->mutex);
+    for (int k = 0; k < t->n; ++k) pthread_join(t->tid[k], NULL);
+    free(t->tid);
+    t->tid = NULL, t->n = 0;
+    pthread_cond_destroy(&t->cond);
+    pthread_mutex_destroy(&t->mutex);
+}

@@ -1,5 +1,5 @@
-/* test_threads.c - threads.h: the placement hint's choice of CPU, and a started thread running
- * its function unpinned (with its creator's mask). */
+/* test_threads.c - threads.h: the placement hint's choice of CPU, a started thread running its
+ * function unpinned (with its creator's mask), and the team's run-once and wait. */
 #define _GNU_SOURCE
 #include <setjmp.h>
 #include <stdarg.h>
@@ -8,7 +8,9 @@
 
 #include <cmocka.h>
 #include <sched.h>
+#include <stdatomic.h>
 #include <string.h>
+#include <time.h>
 
 #include "threads.h"
 
@@ -72,10 +74,56 @@ static void test_started_threads_unpinned(void **st) {
     }
 }
 
+typedef struct team_work {
+    _Atomic int calls;
+    _Atomic int slow_done; /* set by the last call, after a sleep longer than the wait's spin */
+} team_work;
+
+static void count_call(void *p) {
+    team_work *w = p;
+    if (atomic_fetch_add(&w->calls, 1) == 0) {
+        struct timespec ts = {0, 30 * 1000 * 1000}; /* 30 ms: the caller's wait must sleep, not give up */
+        nanosleep(&ts, NULL);
+        atomic_store(&w->slow_done, 1);
+    }
+}
+
+/* Each started worker runs the function exactly once; pn_team_wait returns only after all have
+ * returned (one of them sleeps past the wait's spin); a team ended without a run runs nothing;
+ * a team of 0 workers is valid. Mutations checked: pn_team_wait returning after its spin alone
+ * fails slow_done; a worker skipping the run hangs the wait (ctest's 30 s timeout fails it). */
+static void test_team(void **st) {
+    (void)st;
+    const int sizes[3] = {0, 1, 3};
+    for (int k = 0; k < 3; ++k) {
+        team_work w;
+        atomic_init(&w.calls, 0);
+        atomic_init(&w.slow_done, 0);
+        pn_team t;
+        pn_team_start(&t, sizes[k]);
+        assert_int_equal(t.n, sizes[k]);
+        pn_team_run(&t, count_call, &w);
+        pn_team_wait(&t);
+        assert_int_equal(atomic_load(&w.calls), sizes[k]);
+        if (sizes[k] > 0) assert_int_equal(atomic_load(&w.slow_done), 1);
+        pn_team_end(&t);
+        assert_int_equal(atomic_load(&w.calls), sizes[k]);
+    }
+    team_work w;
+    atomic_init(&w.calls, 0);
+    pn_team t;
+    pn_team_start(&t, 2);
+    struct timespec ts = {0, 20 * 1000 * 1000}; /* past the workers' spin: they wait asleep */
+    nanosleep(&ts, NULL);
+    pn_team_end(&t); /* never run: released and joined */
+    assert_int_equal(atomic_load(&w.calls), 0);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_pick_cpu),
         cmocka_unit_test(test_started_threads_unpinned),
+        cmocka_unit_test(test_team),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

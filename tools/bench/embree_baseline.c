@@ -36,6 +36,7 @@ typedef struct job {
     int width, height, spr;
     atomic_int next_row;
     double sum; /* guarded by lock */
+    double cpu; /* the threads' CPU seconds, each read on its own clock (as penumbra's render); guarded by lock */
     pthread_mutex_t lock;
 } job;
 
@@ -54,6 +55,7 @@ static inline float next_float(uint32_t *s) {
 
 static void *worker(void *arg) {
     job *jb = arg;
+    double c0 = now(CLOCK_THREAD_CPUTIME_ID);
     _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
     _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
     struct RTCIntersectContext ctx;
@@ -112,9 +114,12 @@ static void *worker(void *arg) {
     }
     pthread_mutex_lock(&jb->lock);
     jb->sum += local;
+    jb->cpu += now(CLOCK_THREAD_CPUTIME_ID) - c0;
     pthread_mutex_unlock(&jb->lock);
     return NULL;
 }
+
+static void team_work(void *jb) { worker(jb); }
 
 /* Shapes as Embree geometry: parallelograms as quads, triangles and meshes as triangles. */
 static int add_shape(RTCDevice dev, RTCScene scene, const pn_geometry *g, unsigned mask) {
@@ -167,6 +172,8 @@ int main(int argc, char **argv) {
     if (pn_scene_load(path, &sc, &err)) return fprintf(stderr, "penumbra-embree-baseline: %s\n", err.msg), err.status;
     if (sc.nlights < 1 || sc.lights[0].geom.type != PN_SHAPE_PARALLELOGRAM)
         return fprintf(stderr, "penumbra-embree-baseline: %s: lights[0]: must be a parallelogram\n", path), 2;
+    pn_team team;
+    pn_team_start(&team, threads - 1);
     RTCDevice dev = rtcNewDevice(NULL);
     RTCScene scene = rtcNewScene(dev);
     for (size_t i = 0; i < sc.nshapes; ++i)
@@ -192,13 +199,14 @@ int main(int argc, char **argv) {
     atomic_init(&jb.next_row, 0);
     pthread_mutex_init(&jb.lock, NULL);
 
-    double w0 = now(CLOCK_MONOTONIC), c0 = now(CLOCK_PROCESS_CPUTIME_ID);
-    pthread_t tid[256];
-    /* As penumbra's render: threads - 1 started (placed alike, threads.h), the caller the last. */
-    for (int t = 0; t < threads - 1; ++t) pn_thread_start(&tid[t], t, worker, &jb);
+    double w0 = now(CLOCK_MONOTONIC);
+    /* As penumbra's render: threads - 1 workers (threads.h's team, started before the set-up
+     * above), the caller working too, the window closed when the work is done. */
+    pn_team_run(&team, team_work, &jb);
     worker(&jb);
-    for (int t = 0; t < threads - 1; ++t) pthread_join(tid[t], NULL);
-    double wall = now(CLOCK_MONOTONIC) - w0, cpu = now(CLOCK_PROCESS_CPUTIME_ID) - c0;
+    pn_team_wait(&team);
+    double wall = now(CLOCK_MONOTONIC) - w0, cpu = jb.cpu;
+    pn_team_end(&team);
     double samples = (double)width * height * spr;
     printf("{\"samples\": %.0f, \"wall_seconds\": %.6f, \"cpu_seconds\": %.6f, \"samples_per_second\": %.6g, \"mean\": %.6g}\n",
            samples, wall, cpu, samples / wall, jb.sum / ((double)width * height));
