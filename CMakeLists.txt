@@ -15,7 +15,11 @@ endif()
 # -fno-trapping-math lets the vectoriser if-convert compares and divisions (we never read
 # floating-point exception flags); it changes no result.
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-trapping-math)
-set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")
+# Functions at 64-byte boundaries: the soft-shadow kernel's speed moves by 3-4 % with where the
+# linker happens to place it (the same source measured 3.7 % apart between two commits that
+# only touched other files); with this alignment the current build measured at the fast end
+# (README, Performance). Changes no result.
+set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG -falign-functions=64")
 
 option(PENUMBRA_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 if(PENUMBRA_SANITIZE)
