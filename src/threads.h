@@ -1,4 +1,4 @@
-/* threads.h - starting worker threads on CPUs of their own.
+/* threads.h - worker threads: started on CPUs of their own, and ahead of their work (a team).
  *
  * Linux often puts a new thread on its creator's CPU and moves it only when the load balancer
  * next runs: measured on this 2-vCPU VM, half the 2-thread renders of a 11 ms frame ran up to
@@ -18,8 +18,8 @@ int pn_thread_start(pthread_t *t, int index, void *(*fn)(void *), void *arg);
 /* A team: worker threads started before their work is ready, so that their start (thread
  * creation, the waking of an idle CPU: 0.6-0.9 ms measured here, against an 11 ms frame) overlaps
  * the caller's set-up instead of delaying the work. Each worker waits for pn_team_run, spinning
- * for up to PN_TEAM_SPIN_MS (the set-up it overlaps is about that long), then asleep; it runs the
- * function once and reports back. The caller works too and meets the workers in pn_team_wait,
+ * for up to PN_TEAM_SPIN_MS (an awake CPU starts at once), then asleep (a long set-up costs no
+ * more than that); it runs the function once and reports back. The caller works too and meets the workers in pn_team_wait,
  * which returns once every worker's function has returned (a short spin, then asleep): the
  * work is done there, before the threads' exit and join (pn_team_end), which are clean-up. */
 #define PN_TEAM_SPIN_MS 5

@@ -9,7 +9,8 @@
 # wall figures then drop, CPU figures much less); cycles per sample = CPU seconds x nominal clock /
 # samples (perf's cycle counter is not available on this VM; the clock is read from
 # /proc/cpuinfo); ratio = penumbra / Embree baseline, in samples per CPU-second.
-# Then the time to a relative RMSE of 1e-2 on the soft-shadow scene (when the reference is built).
+# Then the time to a relative RMSE of 1e-2 on the soft-shadow scene (when the reference is built),
+# penumbra's and the Embree baseline's.
 set -euo pipefail
 BUILD=${1:-build}
 BIN=$BUILD/bin/penumbra
@@ -80,6 +81,23 @@ sys.exit(0 if rel <= 1e-2 else 1)
 PY
     then break; fi
   done
+  # The Embree baseline beside it: its own 8x8-style jittered strata need a square ray count.
+  if [ -x "$BASE" ]; then
+    echo "the Embree baseline, same scene, resolution and threads:"
+    for rays in 16 64 256 1024 4096; do
+      "$BASE" scenes/soft_shadow.json --resolution 128x128 --shadow-rays "$rays" --threads 2 \
+          --output "$T/e.exr" > "$T/e.json"
+      "$BUILD/bin/penumbra-compare" --mode analytic "$T/ref128.exr" "$T/e.exr" --json "$T/c.json" --quiet || true
+      if /usr/bin/python3 - "$T/c.json" "$T/e.json" "$rays" <<'PY'
+import json, math, sys
+c, r, rays = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
+rel = math.sqrt(c["relmse"]["value"])
+print(f"  {rays:>4} shadow rays/pixel: relative RMSE {rel:.3g}, {r['wall_seconds']:.3f} s wall, {r['cpu_seconds']:.3f} CPU-s")
+sys.exit(0 if rel <= 1e-2 else 1)
+PY
+      then break; fi
+    done
+  fi
 fi
 
 # The analytic reference of the soft-shadow scene at 512x512 (issue 4: goal < 5 s wall on 2 cores).

@@ -9,8 +9,12 @@
  * Geometry: triangles, meshes and parallelograms (the canonical benchmark scenes' shapes).
  *
  * usage: penumbra-embree-baseline SCENE [--resolution WxH] [--shadow-rays 64] [--threads T]
+ *        [--output FILE.exr]
  * prints one JSON object: samples, wall_seconds, cpu_seconds, samples_per_second, mean (the image
- * mean of E, a sanity check against penumbra's). */
+ * mean of E, a sanity check against penumbra's). --output also writes the image, radiance
+ * albedo / pi E of the shape hit and the variance of that mean (penumbra's two layers) (the light's first radiance channel for all three: the
+ * benchmark scenes' lights are grey), for `make bench`'s time to an error side by side with
+ * penumbra's. */
 #define _POSIX_C_SOURCE 200809L
 #include <embree3/rtcore.h>
 #include <math.h>
@@ -24,6 +28,8 @@
 #include <xmmintrin.h>
 
 #include "camera.h"
+#include "exr_io.h"
+#include "image.h"
 #include "scene.h"
 #include "threads.h"
 
@@ -36,6 +42,8 @@ typedef struct job {
     int width, height, spr;
     atomic_int next_row;
     double sum; /* guarded by lock */
+    float *out, *out_var; /* --output: width x height x 3 radiances and their variances, else NULL */
+    const pn_scene *sc;
     double cpu; /* the threads' CPU seconds, each read on its own clock (as penumbra's render); guarded by lock */
     pthread_mutex_t lock;
 } job;
@@ -82,6 +90,7 @@ static void *worker(void *arg) {
             if (n[0] * rh.ray.dir_x + n[1] * rh.ray.dir_y + n[2] * rh.ray.dir_z > 0) nl = -nl;
             for (int k = 0; k < 3; ++k) n[k] /= nl;
             float pixel = 0.0f;
+            double pixel2 = 0.0; /* --output: the sum of squares, for the variance */
             for (int base = 0; base < jb->spr; base += 16) {
                 _Alignas(64) int valid[16];
                 struct RTCRay16 r;
@@ -107,9 +116,23 @@ static void *worker(void *arg) {
                 }
                 rtcOccluded16(valid, jb->scene, &ctx, &r);
                 for (int l = 0; l < 16; ++l)
-                    if (valid[l] && r.tfar[l] != -INFINITY) pixel += w[l];
+                    if (valid[l] && r.tfar[l] != -INFINITY) {
+                        pixel += w[l];
+                        if (jb->out) pixel2 += (double)w[l] * w[l];
+                    }
             }
             local += pixel / jb->spr;
+            if (jb->out) {
+                const double *rho = jb->sc->materials[jb->sc->shapes[rh.hit.geomID].material].albedo;
+                double n = jb->spr, mean = pixel / n;
+                double var = n > 1 ? (pixel2 - n * mean * mean) / (n - 1) / n : 0.0; /* of the mean */
+                size_t at = 3 * ((size_t)row * jb->width + col);
+                for (int c = 0; c < 3; ++c) {
+                    double k = rho[c] / PN_PI;
+                    jb->out[at + c] = (float)(k * mean);
+                    jb->out_var[at + c] = (float)(k * k * (var > 0.0 ? var : 0.0));
+                }
+            }
         }
     }
     pthread_mutex_lock(&jb->lock);
@@ -155,16 +178,18 @@ static int add_shape(RTCDevice dev, RTCScene scene, const pn_geometry *g, unsign
 int main(int argc, char **argv) {
     const char *path = NULL;
     int width = 512, height = 512, spr = 64, threads = 1;
+    const char *output = NULL;
     for (int i = 1; i < argc; ++i) {
         if (!strcmp(argv[i], "--resolution") && i + 1 < argc && sscanf(argv[i + 1], "%dx%d", &width, &height) == 2) ++i;
         else if (!strcmp(argv[i], "--shadow-rays") && i + 1 < argc) spr = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--output") && i + 1 < argc) output = argv[++i];
         else if (argv[i][0] != '-' && !path) path = argv[i];
         else return fprintf(stderr, "penumbra-embree-baseline: bad argument %s\n", argv[i]), 2;
     }
     int side = (int)sqrt((double)spr);
     if (!path || width < 1 || height < 1 || threads < 1 || threads > 256 || side * side != spr || spr > 1024) {
-        fprintf(stderr, "usage: penumbra-embree-baseline SCENE [--resolution WxH] [--shadow-rays N (a square)] [--threads T]\n");
+        fprintf(stderr, "usage: penumbra-embree-baseline SCENE [--resolution WxH] [--shadow-rays N (a square)] [--threads T] [--output FILE.exr]\n");
         return 2;
     }
     pn_scene sc;
@@ -198,6 +223,13 @@ int main(int argc, char **argv) {
     jb.width = width, jb.height = height, jb.spr = spr;
     atomic_init(&jb.next_row, 0);
     pthread_mutex_init(&jb.lock, NULL);
+    jb.sc = &sc;
+    pn_image img = {0};
+    if (output) {
+        if (pn_image_alloc(&img, width, height, true, &err))
+            return fprintf(stderr, "penumbra-embree-baseline: %s\n", err.msg), err.status;
+        jb.out = img.rgb, jb.out_var = img.var;
+    }
 
     double w0 = now(CLOCK_MONOTONIC);
     /* As penumbra's render: threads - 1 workers (threads.h's team, started before the set-up
@@ -210,6 +242,9 @@ int main(int argc, char **argv) {
     double samples = (double)width * height * spr;
     printf("{\"samples\": %.0f, \"wall_seconds\": %.6f, \"cpu_seconds\": %.6f, \"samples_per_second\": %.6g, \"mean\": %.6g}\n",
            samples, wall, cpu, samples / wall, jb.sum / ((double)width * height));
+    if (output && pn_exr_write(output, &img, NULL, 0, &err))
+        return fprintf(stderr, "penumbra-embree-baseline: %s\n", err.msg), err.status;
+    pn_image_free(&img);
     rtcReleaseScene(scene);
     rtcReleaseDevice(dev);
     pn_scene_free(&sc);
