@@ -9,3 +9,10 @@ target_link_libraries(test_throughput_b24 PRIVATE penumbra_core)
 pn_unit_test(test_throughput SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_throughput.c TIMEOUT 60)
 target_compile_definitions(test_throughput PRIVATE PN_B24_BIN="$<TARGET_FILE:test_throughput_b24>")
 add_dependencies(test_throughput test_throughput_b24)
+# The bench's Embree baseline estimates what penumbra does (tests/cli/test_baseline_agrees.sh).
+if(TARGET penumbra-embree-baseline)
+  add_test(NAME bench_baseline_agrees COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_baseline_agrees.sh
+           $<TARGET_FILE:penumbra-embree-baseline> $<TARGET_FILE:penumbra-reference> $<TARGET_FILE:penumbra>
+           ${PROJECT_SOURCE_DIR})
+  set_tests_properties(bench_baseline_agrees PROPERTIES LABELS "cli;statistical" TIMEOUT 120)
+endif()
