@@ -63,15 +63,11 @@ echo "(E = Embree 3 rtcOccluded16 baseline, same run; ratio = penumbra / E in sa
 # stratified area sampling, 2 threads: the shadow-ray count is doubled until the error is reached
 # (relative RMSE = sqrt of compare's relMSE, whose denominator is r^2 + 0.01).
 REF=$BUILD/bin/penumbra-reference
-if [ -x "$REF" ]; then
-  echo
-  echo "time to relative RMSE 1e-2, scenes/soft_shadow.json at 128x128, 2 threads:"
-  "$REF" scenes/soft_shadow.json -o "$T/ref128.exr" --resolution 128x128 --threads 2 --quiet
-  for rays in 16 32 64 128 256 512 1024 2048; do
-    "$BIN" render scenes/soft_shadow.json -o "$T/r.exr" --resolution 128x128 --spp 1 --pixel-sampling center \
-        --shadow-rays "$rays" --light-sampling area --threads 2 --quiet
-    "$BUILD/bin/penumbra-compare" --mode analytic "$T/ref128.exr" "$T/r.exr" --json "$T/c.json" --quiet || true
-    if /usr/bin/python3 - "$T/c.json" "$T/r.json" "$rays" <<'PY'
+# error_row IMAGE RUN_JSON RAYS: compares IMAGE with the reference, prints the row; status 0 once
+# the error is <= 1e-2.
+error_row() {
+  "$BUILD/bin/penumbra-compare" --mode analytic "$T/ref128.exr" "$1" --json "$T/c.json" --quiet || true
+  /usr/bin/python3 - "$T/c.json" "$2" "$3" <<'PY'
 import json, math, sys
 c, r, rays = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
 # relative RMSE = sqrt(relMSE), relMSE = mean (x - r)^2 / (r^2 + 0.01) (docs/compare.md)
@@ -79,23 +75,23 @@ rel = math.sqrt(c["relmse"]["value"])
 print(f"  {rays:>4} shadow rays/pixel: relative RMSE {rel:.3g}, {r['wall_seconds']:.3f} s wall, {r['cpu_seconds']:.3f} CPU-s")
 sys.exit(0 if rel <= 1e-2 else 1)
 PY
-    then break; fi
+}
+if [ -x "$REF" ]; then
+  echo
+  echo "time to relative RMSE 1e-2, scenes/soft_shadow.json at 128x128, 2 threads:"
+  "$REF" scenes/soft_shadow.json -o "$T/ref128.exr" --resolution 128x128 --threads 2 --quiet
+  for rays in 16 32 64 128 256 512 1024 2048; do
+    "$BIN" render scenes/soft_shadow.json -o "$T/r.exr" --resolution 128x128 --spp 1 --pixel-sampling center \
+        --shadow-rays "$rays" --light-sampling area --threads 2 --quiet
+    if error_row "$T/r.exr" "$T/r.json" "$rays"; then break; fi
   done
-  # The Embree baseline beside it: its own 8x8-style jittered strata need a square ray count.
+  # The Embree baseline beside it: its jittered strata need a square ray count.
   if [ -x "$BASE" ]; then
     echo "the Embree baseline, same scene, resolution and threads:"
     for rays in 16 64 256 1024 4096; do
       "$BASE" scenes/soft_shadow.json --resolution 128x128 --shadow-rays "$rays" --threads 2 \
           --output "$T/e.exr" > "$T/e.json"
-      "$BUILD/bin/penumbra-compare" --mode analytic "$T/ref128.exr" "$T/e.exr" --json "$T/c.json" --quiet || true
-      if /usr/bin/python3 - "$T/c.json" "$T/e.json" "$rays" <<'PY'
-import json, math, sys
-c, r, rays = json.load(open(sys.argv[1])), json.load(open(sys.argv[2])), sys.argv[3]
-rel = math.sqrt(c["relmse"]["value"])
-print(f"  {rays:>4} shadow rays/pixel: relative RMSE {rel:.3g}, {r['wall_seconds']:.3f} s wall, {r['cpu_seconds']:.3f} CPU-s")
-sys.exit(0 if rel <= 1e-2 else 1)
-PY
-      then break; fi
+      if error_row "$T/e.exr" "$T/e.json" "$rays"; then break; fi
     done
   fi
 fi
