@@ -54,8 +54,8 @@ typedef struct job {
     atomic_uint_fast64_t bad_samples, bad_pixels;
     atomic_int_fast64_t first_bad;
     atomic_uint_fast64_t cpu_ns; /* the threads' CPU time in the job, each thread's own clock */
-    _Alignas(64) char read_mostly; /* the fields below: read by every pixel */
-    int64_t plant;        /* pixel (probe) that gets a planted NaN sample, or -1 */
+    /* From here on, read by every pixel: */
+    _Alignas(64) int64_t plant; /* pixel (probe) that gets a planted NaN sample, or -1 */
     uint64_t seed_hash;   /* the seed stage of every stream key (rng.h), hashed once */
     pn_pattern_gen shadow_pat, eye_pat; /* shapes set up once; each stream re-keys a copy */
     uint64_t pixel_n;     /* spp 1: the usual sample count of a pixel, and its reciprocals */
@@ -388,18 +388,16 @@ static bool run_next(job *jb, tile_counts *tc) {
 
 /* Each thread sums its items' counts privately and adds them to the job's once, at its end:
  * per item, the job's shared atomic counters moved between the cores five times a tile. */
-static void *worker(void *arg) {
-    job *jb = arg;
+static void work(job *jb, bool draw) {
     tile_counts tc = {.first_bad = -1};
     double c0 = now(CLOCK_THREAD_CPUTIME_ID);
-    while (run_next(jb, &tc)) {
-    }
+    while (run_next(jb, &tc))
+        if (draw) pn_progress_draw(&jb->progress);
     add_cpu(jb, c0);
     job_add_counts(jb, &tc);
-    return NULL;
 }
 
-static void team_work(void *jb) { worker(jb); }
+static void team_work(void *jb) { work(jb, false); }
 
 /* The workers a job of nitems items gets beside the caller: threads - 1, at most nitems - 1. */
 static int team_size(int threads, size_t nitems) {
@@ -414,16 +412,7 @@ static int team_size(int threads, size_t nitems) {
 static void run(job *jb, pn_team *team, pn_render_stats *st) {
     double w0 = now(CLOCK_MONOTONIC);
     pn_team_run(team, team_work, jb);
-    if (jb->progress.enabled) {
-        /* The calling thread draws the bar and works between draws. */
-        tile_counts tc = {.first_bad = -1};
-        double c0 = now(CLOCK_THREAD_CPUTIME_ID);
-        while (run_next(jb, &tc)) pn_progress_draw(&jb->progress);
-        add_cpu(jb, c0);
-        job_add_counts(jb, &tc);
-    } else {
-        worker(jb);
-    }
+    work(jb, jb->progress.enabled); /* the calling thread also draws the bar, between items */
     pn_team_wait(team);
     pn_progress_finish(&jb->progress);
     st->wall_s = now(CLOCK_MONOTONIC) - w0;

@@ -26,7 +26,6 @@
 #define pn_fmaf(a, b, c) fmaf((a), (b), (c))
 #endif
 
-
 /* Streaming (non-temporal) stores of finished output: the render's image rows, written once and
  * not read again until the file is written. A plain store first reads the line it writes (read
  * for ownership); measured on this 2-vCPU VM, with two threads those reads cost 25-30 % of a
@@ -34,8 +33,8 @@
  * take it back (README, Performance). pn_stream_floats copies n floats from src to dst: in
  * 16-byte streaming stores when dst is 16-byte aligned and n a multiple of 4, else a plain copy.
  * They are weakly ordered: a thread calls pn_stream_fence after its last one, before another
- * thread may read what it wrote (the render: each worker at its end; pthread_join then orders
- * the fence before the caller's reads). */
+ * thread may read what it wrote (the render: each thread at its end, before it reports to the
+ * caller through an atomic release, threads.h). */
 #include <stdint.h>
 #include <string.h>
 #if defined(__x86_64__) || defined(__SSE2__)

@@ -86,35 +86,39 @@ static int spin_until(_Atomic int *flag, int want, double ms) {
     }
 }
 
+/* Sleeps until *flag >= want. The flag is stored before the mutex is taken for the broadcast,
+ * so a waiter checking it under the mutex either sees it or is asleep when the broadcast comes. */
+static void sleep_until(pn_team *t, _Atomic int *flag, int want) {
+    pthread_mutex_lock(&t->mutex);
+    while (atomic_load_explicit(flag, memory_order_acquire) < want) pthread_cond_wait(&t->cond, &t->mutex);
+    pthread_mutex_unlock(&t->mutex);
+}
+
+static void wake_all(pn_team *t) {
+    pthread_mutex_lock(&t->mutex);
+    pthread_cond_broadcast(&t->cond);
+    pthread_mutex_unlock(&t->mutex);
+}
+
 static void *team_worker(void *p) {
     pn_team *t = p;
-    if (!spin_until(&t->go, 1, PN_TEAM_SPIN_MS)) {
-        pthread_mutex_lock(&t->mutex);
-        while (t->state == 0) pthread_cond_wait(&t->cond, &t->mutex);
-        pthread_mutex_unlock(&t->mutex);
-    }
-    pthread_mutex_lock(&t->mutex);
-    int run = t->state == 1;
-    pthread_mutex_unlock(&t->mutex);
-    if (!run) return NULL;
+    if (!spin_until(&t->go, 1, PN_TEAM_SPIN_MS)) sleep_until(t, &t->go, 1);
+    if (atomic_load_explicit(&t->go, memory_order_acquire) != 1) return NULL; /* ended unrun */
     t->fn(t->arg);
-    pthread_mutex_lock(&t->mutex);
-    if (++t->finished == t->n) pthread_cond_broadcast(&t->cond);
-    atomic_store_explicit(&t->done, t->finished, memory_order_release);
-    pthread_mutex_unlock(&t->mutex);
+    if (atomic_fetch_add_explicit(&t->done, 1, memory_order_acq_rel) + 1 == t->n) wake_all(t);
     return NULL;
 }
 
 void pn_team_start(pn_team *t, int workers) {
-    t->n = 0, t->state = 0, t->finished = 0, t->fn = NULL, t->arg = NULL;
+    t->n = 0, t->fn = NULL, t->arg = NULL;
     atomic_init(&t->go, 0);
     atomic_init(&t->done, 0);
     pthread_mutex_init(&t->mutex, NULL);
     pthread_cond_init(&t->cond, NULL);
     t->tid = workers > 0 ? calloc((size_t)workers, sizeof *t->tid) : NULL;
     if (!t->tid) return;
-    /* t->n grows as threads start: a worker compares `finished` with it only after
-     * pn_team_run, by when every start is done. */
+    /* t->n grows as threads start: a worker reads it only after its function, by when
+     * pn_team_run (after every start) has published it with `go`. */
     for (int k = 0; k < workers; ++k) {
         if (pn_thread_start(&t->tid[k], k, team_worker, t) != 0) break;
         t->n = k + 1;
@@ -122,29 +126,19 @@ void pn_team_start(pn_team *t, int workers) {
 }
 
 void pn_team_run(pn_team *t, void (*fn)(void *), void *arg) {
-    pthread_mutex_lock(&t->mutex);
-    t->fn = fn, t->arg = arg, t->state = 1;
+    t->fn = fn, t->arg = arg;
     atomic_store_explicit(&t->go, 1, memory_order_release);
-    pthread_cond_broadcast(&t->cond);
-    pthread_mutex_unlock(&t->mutex);
+    wake_all(t);
 }
 
 void pn_team_wait(pn_team *t) {
     /* The workers end within about one work item of the caller: spin for that long first. */
-    if (spin_until(&t->done, t->n, 0.2)) return;
-    pthread_mutex_lock(&t->mutex);
-    while (t->finished < t->n) pthread_cond_wait(&t->cond, &t->mutex);
-    pthread_mutex_unlock(&t->mutex);
+    if (!spin_until(&t->done, t->n, 0.2)) sleep_until(t, &t->done, t->n);
 }
 
 void pn_team_end(pn_team *t) {
-    pthread_mutex_lock(&t->mutex);
-    if (t->state == 0) {
-        t->state = 2;
-        atomic_store_explicit(&t->go, 2, memory_order_release);
-        pthread_cond_broadcast(&t->cond);
-    }
-    pthread_mutex_unlock(&t->mutex);
+    int waiting = 0;
+    if (atomic_compare_exchange_strong(&t->go, &waiting, 2)) wake_all(t); /* never run: release them */
     for (int k = 0; k < t->n; ++k) pthread_join(t->tid[k], NULL);
     free(t->tid);
     t->tid = NULL, t->n = 0;

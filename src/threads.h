@@ -19,19 +19,19 @@ int pn_thread_start(pthread_t *t, int index, void *(*fn)(void *), void *arg);
  * creation, the waking of an idle CPU: 0.6-0.9 ms measured here, against an 11 ms frame) overlaps
  * the caller's set-up instead of delaying the work. Each worker waits for pn_team_run, spinning
  * for up to PN_TEAM_SPIN_MS (an awake CPU starts at once), then asleep (a long set-up costs no
- * more than that); it runs the function once and reports back. The caller works too and meets the workers in pn_team_wait,
- * which returns once every worker's function has returned (a short spin, then asleep): the
- * work is done there, before the threads' exit and join (pn_team_end), which are clean-up. */
+ * more than that); it runs the function once and reports back. The caller works too and meets
+ * the workers in pn_team_wait, which returns once every worker's function has returned (a short
+ * spin, then asleep): the work is done there, before the threads' exit and join (pn_team_end),
+ * which are clean-up. */
 #define PN_TEAM_SPIN_MS 5
 typedef struct pn_team {
     int n;          /* workers started */
     pthread_t *tid;
     void (*fn)(void *);
     void *arg;
-    int state;      /* 0 waiting, 1 run fn, 2 quit; under mutex, and mirrored in `go` */
-    int finished;   /* workers whose fn returned; under mutex, mirrored in `done` */
-    _Atomic int go, done;
-    pthread_mutex_t mutex;
+    _Atomic int go;   /* 0 waiting, 1 run fn (fn and arg set before), 2 quit unrun */
+    _Atomic int done; /* workers whose fn returned */
+    pthread_mutex_t mutex; /* with cond: only for sleeping on go and done */
     pthread_cond_t cond;
 } pn_team;
 
