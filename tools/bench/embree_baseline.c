@@ -11,10 +11,10 @@
  * usage: penumbra-embree-baseline SCENE [--resolution WxH] [--shadow-rays 64] [--threads T]
  *        [--output FILE.exr]
  * prints one JSON object: samples, wall_seconds, cpu_seconds, samples_per_second, mean (the image
- * mean of E, a sanity check against penumbra's). --output also writes the image, radiance
- * albedo / pi E of the shape hit and the variance of that mean (penumbra's two layers) (the light's first radiance channel for all three: the
- * benchmark scenes' lights are grey), for `make bench`'s time to an error side by side with
- * penumbra's. */
+ * mean of E, a sanity check against penumbra's). --output also writes the image, as
+ * penumbra's two layers: radiance albedo / pi E of the shape hit, and the variance of that mean
+ * (E from the light's first radiance channel for all three: the benchmark scenes' lights are
+ * grey), for `make bench`'s time to an error side by side with penumbra's. */
 #define _POSIX_C_SOURCE 200809L
 #include <embree3/rtcore.h>
 #include <math.h>
@@ -239,11 +239,12 @@ int main(int argc, char **argv) {
     pn_team_wait(&team);
     double wall = now(CLOCK_MONOTONIC) - w0, cpu = jb.cpu;
     pn_team_end(&team);
+    /* The image first: on a write error nothing is reported as measured. */
+    if (output && pn_exr_write(output, &img, NULL, 0, &err))
+        return fprintf(stderr, "penumbra-embree-baseline: %s\n", err.msg), err.status;
     double samples = (double)width * height * spr;
     printf("{\"samples\": %.0f, \"wall_seconds\": %.6f, \"cpu_seconds\": %.6f, \"samples_per_second\": %.6g, \"mean\": %.6g}\n",
            samples, wall, cpu, samples / wall, jb.sum / ((double)width * height));
-    if (output && pn_exr_write(output, &img, NULL, 0, &err))
-        return fprintf(stderr, "penumbra-embree-baseline: %s\n", err.msg), err.status;
     pn_image_free(&img);
     rtcReleaseScene(scene);
     rtcReleaseDevice(dev);
