@@ -25,12 +25,14 @@ static const char usage[] =
     "  --json OUT.json    metadata (image) or per-light values (probes)\n"
     "  --exact            clip and project in exact arithmetic too (slow; the hybrid default\n"
     "                     agrees with it to ~1e-15)\n"
+    "  --classes OUT.exr  also write each pixel's class (R = G = B = code: 0 background, 1 lit,\n"
+    "                     2 penumbra, 3 umbra, 4 unlit, 5 light seen by the camera)\n"
     "  --stats            print timing and counters (key=value) on stdout\n"
     "  --quiet            no progress bar\n"
     "  --max-memory SIZE  refuse to start when the run needs more (e.g. 512M, 8G, none;\n"
     "                     default: half of the physical memory or of the cgroup limit)\n";
 
-enum { OPT_THREADS = 256, OPT_RES, OPT_JSON, OPT_EXACT, OPT_STATS, OPT_QUIET, OPT_PROBES, OPT_MAXMEM };
+enum { OPT_THREADS = 256, OPT_RES, OPT_JSON, OPT_EXACT, OPT_STATS, OPT_QUIET, OPT_PROBES, OPT_MAXMEM, OPT_CLASSES };
 
 static const struct option long_opts[] = {
     {"output", required_argument, 0, 'o'},   {"threads", required_argument, 0, OPT_THREADS},
@@ -38,10 +40,11 @@ static const struct option long_opts[] = {
     {"exact", no_argument, 0, OPT_EXACT},    {"stats", no_argument, 0, OPT_STATS},
     {"quiet", no_argument, 0, OPT_QUIET},    {"probes", required_argument, 0, OPT_PROBES},
     {"max-memory", required_argument, 0, OPT_MAXMEM}, {"help", no_argument, 0, 'h'},
+    {"classes", required_argument, 0, OPT_CLASSES},
     {0, 0, 0, 0}};
 
 typedef struct ref_args {
-    const char *scene, *out, *json, *probes;
+    const char *scene, *out, *json, *probes, *classes;
     int threads, width, height;
     bool exact, stats, quiet, help, max_memory_given;
     uint64_t max_memory; /* 0: no limit */
@@ -65,6 +68,7 @@ static int parse_args(int argc, char **argv, ref_args *a, pn_error *err) {
             if (pn_cli_resolution("--resolution", v, &a->width, &a->height, err)) return -1;
             break;
         case OPT_JSON: a->json = v; break;
+        case OPT_CLASSES: a->classes = v; break;
         case OPT_EXACT: a->exact = true; break;
         case OPT_STATS: a->stats = true; break;
         case OPT_QUIET: a->quiet = true; break;
@@ -189,11 +193,19 @@ static int run(int argc, char **argv, pn_error *err) {
     pn_image img = {0};
     json_t *meta = NULL;
     int rc = -1;
-    pn_atomic out_main, out_json;
-    bool main_open = false, json_open = false;
+    pn_atomic out_main, out_json, out_cls;
+    bool main_open = false, json_open = false, cls_open = false;
+    unsigned char *classes = NULL;
+    pn_image cls_img = {0};
     memset(&rs, 0, sizeof rs);
-    if (a.json && strcmp(a.json, a.out) == 0) {
-        pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: named as two outputs", a.out);
+    if ((a.json && strcmp(a.json, a.out) == 0) || (a.classes && strcmp(a.classes, a.out) == 0) ||
+        (a.classes && a.json && strcmp(a.classes, a.json) == 0)) {
+        pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: named as two outputs",
+                     a.json && (strcmp(a.json, a.out) == 0 || (a.classes && strcmp(a.classes, a.json) == 0)) ? a.json : a.out);
+        goto done_scene;
+    }
+    if (a.classes && a.probes) {
+        pn_error_set(err, PN_EXIT_BAD_INPUT, "--classes is for images, not --probes");
         goto done_scene;
     }
     size_t nprobes = 0;
@@ -207,6 +219,10 @@ static int run(int argc, char **argv, pn_error *err) {
     if (a.json) {
         if (pn_atomic_begin(&out_json, a.json, err)) goto done_scene;
         json_open = true;
+    }
+    if (a.classes) {
+        if (pn_atomic_begin(&out_cls, a.classes, err)) goto done_scene;
+        cls_open = true;
     }
     if (pn_ref_scene_init(&rs, &sc, err)) goto done;
     rs.vis_flags = a.exact ? PN_VIS_EXACT : 0;
@@ -228,7 +244,21 @@ static int run(int argc, char **argv, pn_error *err) {
             if (write_json(&out_json, meta, err)) goto done;
         }
     } else {
-        if (pn_ref_render(&rs, threads, a.quiet, &img, &rep, err)) goto done;
+        size_t npx = (size_t)sc.film.width * (size_t)sc.film.height;
+        if (a.classes && !(classes = malloc(npx))) {
+            pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu pixel classes", npx);
+            goto done;
+        }
+        if (pn_ref_render_ex(&rs, threads, a.quiet, &img, classes, &rep, err)) goto done;
+        if (a.classes) {
+            if (pn_image_alloc(&cls_img, sc.film.width, sc.film.height, false, err)) goto done;
+            for (size_t i = 0; i < 3 * npx; i++) cls_img.rgb[i] = (float)classes[i / 3];
+            pn_exr_attr cattrs[] = {{"penumbra:scene_hash", sc.hash},
+                                    {"penumbra:kind", "pixel-classes"},
+                                    {"penumbra:classes", "0 background, 1 lit, 2 penumbra, 3 umbra, 4 unlit, 5 emitter"}};
+            if (pn_exr_write_to(&out_cls, &cls_img, cattrs, sizeof cattrs / sizeof cattrs[0], PN_EXR_ZIPS, err))
+                goto done;
+        }
         pn_exr_attr attrs[] = {{"penumbra:scene_hash", sc.hash},
                                {"penumbra:command", "reference"},
                                {"penumbra:kind", "analytic-reference"},
@@ -248,6 +278,10 @@ static int run(int argc, char **argv, pn_error *err) {
         json_open = false;
         if (pn_atomic_commit(&out_json, err)) goto done;
     }
+    if (cls_open) {
+        cls_open = false;
+        if (pn_atomic_commit(&out_cls, err)) goto done;
+    }
     if (a.stats) {
         size_t items = a.probes ? n_items_probe : (size_t)sc.film.width * (size_t)sc.film.height;
         print_stats(a.probes ? "probe" : "pixel", &rep, items, threads);
@@ -256,12 +290,15 @@ static int run(int argc, char **argv, pn_error *err) {
 done:
     json_decref(meta);
     pn_image_free(&img);
+    pn_image_free(&cls_img);
+    free(classes);
     free(E);
     pn_ref_scene_free(&rs);
 done_scene:
     free(probes);
     if (main_open) pn_atomic_abort(&out_main);
     if (json_open) pn_atomic_abort(&out_json);
+    if (cls_open) pn_atomic_abort(&out_cls);
     pn_scene_free(&sc);
     return rc;
 }

@@ -18,26 +18,48 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
     size_t nl = job->rs->scene->nlights;
     if (nl > 64 && !(Ebuf = malloc(3 * nl * sizeof *Ebuf)))
         return pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory");
-    int rc = pn_ref_pixel(job->rs, &job->cam, (int)(item % (size_t)W), (int)(item / (size_t)W), out, Ebuf, w, err);
+    pn_ref_stats before = w->stats;
+    bool emitter = false;
+    int rc = pn_ref_pixel_seen(job->rs, &job->cam, (int)(item % (size_t)W), (int)(item / (size_t)W), out, Ebuf,
+                               &emitter, w, err);
     if (Ebuf != E) free(Ebuf);
+    /* The class from the emitter evaluations this pixel made (ref_scene.c counts each one as
+     * closed form = fully visible, umbra = fully hidden, or boolean = partly visible). */
+    uint64_t lit = w->stats.closed - before.closed, hid = w->stats.umbra - before.umbra,
+             part = w->stats.boolean - before.boolean;
+    pn_ref_class c = emitter                        ? PN_REF_CLASS_EMITTER
+                     : w->stats.points == before.points ? PN_REF_CLASS_BACKGROUND
+                     : part > 0 || (lit > 0 && hid > 0) ? PN_REF_CLASS_PENUMBRA
+                     : lit > 0                          ? PN_REF_CLASS_LIT
+                     : hid > 0                          ? PN_REF_CLASS_UMBRA
+                                                        : PN_REF_CLASS_UNLIT;
+    out[3] = (double)c;
     return rc;
 }
 
 int pn_ref_render(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, pn_par_report *rep, pn_error *err) {
+    return pn_ref_render_ex(rs, procs, quiet, img, NULL, rep, err);
+}
+
+int pn_ref_render_ex(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, unsigned char *classes,
+                     pn_par_report *rep, pn_error *err) {
     const pn_scene *sc = rs->scene;
     if (pn_image_alloc(img, sc->film.width, sc->film.height, true, err)) return -1;
     image_job job = {rs, {0}};
     pn_camera_frame_init(&job.cam, &sc->camera, &sc->film);
     size_t n = (size_t)sc->film.width * (size_t)sc->film.height;
-    double *rgb = malloc(3 * n * sizeof *rgb);
+    double *rgb = malloc(4 * n * sizeof *rgb);
     if (!rgb) {
         pn_image_free(img);
         return pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory for %zu pixels", n);
     }
-    int rc = pn_par_run(n, 3, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
-    if (!rc)
-        for (size_t i = 0; i < 3 * n; i++) img->rgb[i] = (float)rgb[i];
-    else
+    int rc = pn_par_run(n, 4, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
+    if (!rc) {
+        for (size_t i = 0; i < n; i++) {
+            for (int c = 0; c < 3; c++) img->rgb[3 * i + (size_t)c] = (float)rgb[4 * i + (size_t)c];
+            if (classes) classes[i] = (unsigned char)rgb[4 * i + 3];
+        }
+    } else
         pn_image_free(img);
     free(rgb);
     return rc;

@@ -322,7 +322,14 @@ int pn_ref_irradiance(const pn_ref_scene *rs, pn_vec3 x, pn_vec3 n, int32_t skip
 
 int pn_ref_pixel(const pn_ref_scene *rs, const pn_camera_frame *cam, int i, int j, double rgb[3],
                  double *E, pn_ref_work *w, pn_error *err) {
+    bool emitter;
+    return pn_ref_pixel_seen(rs, cam, i, j, rgb, E, &emitter, w, err);
+}
+
+int pn_ref_pixel_seen(const pn_ref_scene *rs, const pn_camera_frame *cam, int i, int j, double rgb[3],
+                      double *E, bool *emitter, pn_ref_work *w, pn_error *err) {
     const pn_scene *sc = rs->scene;
+    *emitter = false;
     rgb[0] = rgb[1] = rgb[2] = 0.0;
     pn_vec3 org, dir;
     pn_camera_ray(cam, i + 0.5, j + 0.5, &org, &dir);
@@ -331,6 +338,7 @@ int pn_ref_pixel(const pn_ref_scene *rs, const pn_camera_frame *cam, int i, int 
     const pn_prim *p = &rs->prims[h.prim];
     double cos_v = -pn_dot(h.n, dir);
     if (p->light >= 0) { /* the camera sees the light's emission, or black from behind */
+        *emitter = true;
         const pn_light *l = &sc->lights[p->light];
         double f = pn_light_emission_factor(l, p->type == PN_PRIM_SPHERE, cos_v);
         for (int c = 0; c < 3; c++) rgb[c] = l->radiance[c] * f;

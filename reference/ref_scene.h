@@ -68,5 +68,8 @@ int pn_ref_irradiance(const pn_ref_scene *rs, pn_vec3 x, pn_vec3 n, int32_t skip
  * scratch of 3 x nlights doubles. */
 int pn_ref_pixel(const pn_ref_scene *rs, const pn_camera_frame *cam, int i, int j, double rgb[3],
                  double *E, pn_ref_work *w, pn_error *err);
+/* The same, and *emitter = whether the camera sees a light there. */
+int pn_ref_pixel_seen(const pn_ref_scene *rs, const pn_camera_frame *cam, int i, int j, double rgb[3],
+                      double *E, bool *emitter, pn_ref_work *w, pn_error *err);
 
 #endif

@@ -16,6 +16,7 @@
 #include "png_io.h"
 #include "probes.h"
 #include "render.h"
+#include "replicates.h"
 
 static const char usage[] =
     "usage: penumbra render SCENE.json -o OUT.exr [options]\n"
@@ -34,6 +35,9 @@ static const char usage[] =
     "                        area/solid-angle density ratio spread is <= R (>= 1) are sampled by\n"
     "                        area (cheaper, same expectation); 1 = pure solid-angle (default 1000)\n"
     "  --seed K              random seed (non-negative integer)\n"
+    "  --replicates K        K independently randomised copies of the pattern (K x the samples);\n"
+    "                        the variance layer (probes: stderr) is then the variance of their\n"
+    "                        mean, calibrated for every pattern (default 1: the render's own)\n"
     "  --resolution WxH      override the film size\n"
     "  --disk-warp W         polar | concentric | rejection | naive (naive is WRONG: planted bias)\n"
     "  --triangle-warp W     conditional | heitz | naive (naive is WRONG: planted bias)\n"
@@ -52,7 +56,7 @@ static const char usage[] =
 enum {
     OPT_SPP = 256, OPT_SHADOW, OPT_LS, OPT_PATTERN, OPT_FIXED, OPT_RANDOM, OPT_PIXEL, OPT_SEL, OPT_MIS,
     OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES, OPT_VIS,
-    OPT_MAXMEM, OPT_PARTIAL, OPT_SASWITCH
+    OPT_MAXMEM, OPT_PARTIAL, OPT_SASWITCH, OPT_REPLICATES
 };
 
 static const struct option long_opts[] = {
@@ -69,12 +73,13 @@ static const struct option long_opts[] = {
     {"visibility", required_argument, 0, OPT_VIS}, {"max-memory", required_argument, 0, OPT_MAXMEM},
     {"partial-on-interrupt", no_argument, 0, OPT_PARTIAL}, {"help", no_argument, 0, 'h'},
     {"solid-angle-switch", required_argument, 0, OPT_SASWITCH},
+    {"replicates", required_argument, 0, OPT_REPLICATES},
     {0, 0, 0, 0}};
 
 /* What the user asked for on the command line; -1 / NULL = not given (scene default). */
 typedef struct render_args {
     const char *scene, *out, *png, *json, *probes;
-    int spp, shadow_rays, threads, width, height;
+    int spp, shadow_rays, threads, width, height, replicates;
     int light_sampling, pattern, pixel_sampling, light_selection, mis_heuristic, fixed;
     bool seed_given, quiet, partial, max_memory_given;
     uint64_t seed, max_memory; /* max_memory 0: no limit */
@@ -94,6 +99,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
     a->spp = a->shadow_rays = a->threads = a->width = -1;
     a->light_sampling = a->pattern = a->pixel_sampling = a->light_selection = a->mis_heuristic = a->fixed = -1;
     a->sa_switch = PN_SA_SWITCH_DEFAULT;
+    a->replicates = 1;
     if (pn_cli_check_long_options("render", argc, argv, long_opts, err)) return -1;
     optind = 1;
     opterr = 0;
@@ -144,6 +150,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_PROBES: a->probes = v; break;
         case OPT_MAXMEM: rc = pn_cli_size("--max-memory", v, &a->max_memory, err); a->max_memory_given = true; break;
         case OPT_PARTIAL: a->partial = true; break;
+        case OPT_REPLICATES: rc = pn_cli_int("--replicates", v, 1, PN_MAX_REPLICATES, &a->replicates, err); break;
         case OPT_SASWITCH: rc = pn_cli_double("--solid-angle-switch", v, 1.0, 1e12, &a->sa_switch, err); break;
         case OPT_VIS: rc = pn_visibility_parse(v, &a->visibility) ? bad_choice(err, "--visibility", v, "auto|brute-force|bvh|embree") : 0; break;
         case 'h': fputs(usage, stdout); exit(0);
@@ -186,9 +193,11 @@ static void render_memory(const pn_scene *sc, const render_args *a, size_t nprob
     pn_render_memory_world(sc, a->visibility, m);
     if (a->probes) {
         pn_mem_add(m, "probes", nprobes * (sizeof(pn_probe) + 6 * sizeof(double)));
+        if (a->replicates > 1) pn_mem_add(m, "replicate sums", nprobes * 3 * (2 * sizeof(double) + 1));
     } else {
         uint64_t px = (uint64_t)sc->film.width * (uint64_t)sc->film.height;
         pn_mem_add(m, "image planes", px * 6 * sizeof(float)); /* RGB + variance */
+        if (a->replicates > 1) pn_mem_add(m, "replicate sums", px * 3 * (2 * sizeof(double) + 1));
         if (a->png) pn_mem_add(m, "PNG preview", px * 3);
     }
     pn_mem_add(m, "threads", (uint64_t)threads * MEM_PER_THREAD);
@@ -205,6 +214,7 @@ static json_t *options_json(const pn_scene *sc, const render_args *a) {
                      pn_disk_warp_name(a->disk_warp), "triangle_warp", pn_triangle_warp_name(a->tri_warp),
                      "width", sc->film.width, "height", sc->film.height);
     json_object_set_new(o, "solid_angle_switch", json_real(a->sa_switch));
+    json_object_set_new(o, "replicates", json_integer(a->replicates));
     return o;
 }
 
@@ -418,7 +428,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
             pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu probes", nprobes);
             goto done;
         }
-        if (pn_render_probes(&it, probes, nprobes, threads, a.quiet, E, se, &st, err)) goto done;
+        if (pn_render_probes_replicated(&it, a.replicates, probes, nprobes, threads, a.quiet, E, se, &st, err)) goto done;
         if (write_probes_csv(&out.f[OUT_MAIN], probes, nprobes, E, se, err)) goto done;
         json_object_set_new(meta, "probes", json_pack("{s:s, s:I}", "file", a.probes, "count", (json_int_t)nprobes));
         json_object_update_new(meta, stats_json(&st, threads));
@@ -426,7 +436,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         json_object_set_new(meta, "non_finite_probes", json_integer((json_int_t)st.non_finite_pixels));
         report_non_finite(&st, 0, true);
     } else {
-        if (pn_render_image(&it, threads, a.quiet, &img, &st, err)) goto done;
+        if (pn_render_image_replicated(&it, a.replicates, threads, a.quiet, &img, &st, err)) goto done;
         partial = st.items_done < st.items_total;
         char seed[32], done_text[64];
         snprintf(seed, sizeof seed, "%llu", (unsigned long long)sc.render.seed);

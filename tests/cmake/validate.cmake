@@ -40,3 +40,10 @@ set_tests_properties(golden_exact PROPERTIES SKIP_RETURN_CODE 77)
 # The full budget: every canonical scene x every estimator (label full; `ctest -L full`).
 add_test(NAME validate_full COMMAND ${PN_VAL_RUN} full)
 set_tests_properties(validate_full PROPERTIES LABELS "validate;full" TIMEOUT 3600)
+
+# The variance of `render --replicates K` is calibrated for every pattern (RMS of probe z in
+# [0.8, 1.25]) and the render's own stderr of a stratified pattern is not (negative controls).
+add_test(NAME replicates_calibration
+         COMMAND ${PN_VAL_PY} ${PROJECT_SOURCE_DIR}/tests/validate/replicates_calibration.py
+                 ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} ${PN_VAL_WORK}/replicates)
+set_tests_properties(replicates_calibration PROPERTIES LABELS "validate" TIMEOUT 120)

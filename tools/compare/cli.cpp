@@ -42,6 +42,11 @@ const char kUsage[] =
     "statistical gates (analytic, mc):\n"
     "  --block N (8)  --alpha-global A (0.01)  --alpha-block A (0.01)  --p-chi2 P (1e-3)\n"
     "  --alpha-pixel A (0.01)  --gross-frac F (0.0025)  --no-pixel-pool  --wald\n"
+    "  --alpha-var A (1e-3)  --no-variance-check  --no-poisson-tail\n"
+    "  --classes FILE        pixel classes (penumbra reference --classes): statistics per\n"
+    "                        class (lit, penumbra, umbra, ...) for attribution, not gated\n"
+    "  --correlated-pixels   pixels share samples (a fixed pattern): block_chi2 and the\n"
+    "                        variance check are not gated (use with --test-batch)\n"
     "  --eps-relmse E (0.01)  --eps-smape E (0.01)\n"
     "pov bands (defaults < --bands FILE < options):\n"
     "  --bands FILE  --mask FILE  --edge-px K (2)  --edge-thr T (0.1)  --rel-floor F (0.01)\n"
@@ -98,6 +103,7 @@ std::vector<NumOpt> number_options(Options &o)
         {"--alpha-block", nullptr, &s.alpha_block, 0, 0.5, true},
         {"--p-chi2", nullptr, &s.p_chi2, 0, 0.5, true},
         {"--alpha-pixel", nullptr, &s.alpha_pixel, 0, 0.5, true},
+        {"--alpha-var", nullptr, &s.alpha_var, 0, 0.5, true},
         {"--gross-frac", nullptr, &s.gross_frac, 0, 1, false},
         {"--eps-relmse", nullptr, &o.eps_relmse, 0, 1e30, true},
         {"--eps-smape", nullptr, &o.eps_smape, 0, 1e30, true},
@@ -206,10 +212,14 @@ bool parse_options(int argc, char **argv, Options &opt)
         else if (!std::strcmp(a, "--test-var")) opt.test_var = value();
         else if (!std::strcmp(a, "--ref-var")) opt.ref_var = value();
         else if (!std::strcmp(a, "--mask")) opt.mask_path = value();
+        else if (!std::strcmp(a, "--classes")) opt.classes_path = value();
         else if (!std::strcmp(a, "--bands")) value(); // read above
         else if (!std::strcmp(a, "--exact")) opt.exact = true;
         else if (!std::strcmp(a, "--no-pixel-pool")) opt.stat.pixel_pool = 0;
         else if (!std::strcmp(a, "--wald")) opt.stat.score_form = 0;
+        else if (!std::strcmp(a, "--no-variance-check")) opt.stat.variance_check = 0;
+        else if (!std::strcmp(a, "--no-poisson-tail")) opt.stat.poisson_tail = 0;
+        else if (!std::strcmp(a, "--correlated-pixels")) opt.stat.correlated = 1;
         else if (!std::strcmp(a, "--block")) opt.stat.block = parse_int(a, value(), 1, 4096);
         else if (!std::strcmp(a, "--edge-px")) opt.pov.edge_px = parse_int(a, value(), 0, 1000);
         else if (!std::strcmp(a, "--test-batch")) {

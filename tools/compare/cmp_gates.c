@@ -32,6 +32,9 @@ int pn_gates_passed(const pn_gate_list *list)
     return 1;
 }
 
+const char *const pn_cmp_class_names[PN_CMP_NCLASS] = {"background", "lit", "penumbra",
+                                                        "umbra", "unlit", "emitter"};
+
 void pn_stat_opts_default(pn_stat_opts *o)
 {
     o->block = 8;
@@ -44,6 +47,10 @@ void pn_stat_opts_default(pn_stat_opts *o)
     o->score_form = 1;
     o->det_rtol = 1e-5;
     o->det_atol = 1e-7;
+    o->poisson_tail = 1;
+    o->correlated = 0;
+    o->variance_check = 1;
+    o->alpha_var = 1e-3;
 }
 
 void pn_batch_mean(const float *const *batch, int k, long n, float *mean)
@@ -130,6 +137,8 @@ typedef struct block_acc {
     double *vpix, *vref;      /* sums of the pixel variances and of the reference's */
     long *n;                  /* pixels per block */
     double *run;              /* per block x channel x run: sums of each batch render */
+    double *lam, *nobs;       /* expected and observed scaled-Poisson counts (score form), or
+                               * lam = -1 where the block is scored by the normal */
 } block_acc;
 
 static int check_args(const pn_cmp_images *im, const pn_stat_opts *o, char *err, int errlen)
@@ -147,13 +156,16 @@ static int check_args(const pn_cmp_images *im, const pn_stat_opts *o, char *err,
 
 /* Pass 1: sums per block and per image. */
 static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc *b,
-                       pn_stat_result *res, double *grun)
+                       pn_stat_result *res, double *grun, double *crun)
 {
     int w = im->width, c = im->nchan, k = im->nbatch;
     for (int y = 0; y < im->height; y++) {
         for (int x = 0; x < w; x++) {
             long bi = (long)(y / o->block) * res->nbx + x / o->block;
             b->n[bi]++;
+            int cl = im->classes ? im->classes[(long)y * w + x] : -1;
+            if (cl >= PN_CMP_NCLASS) cl = -1;
+            if (cl >= 0) res->class_pixels[cl]++;
             for (int ch = 0; ch < c; ch++) {
                 long idx = ((long)y * w + x) * c + ch, bc = bi * c + ch;
                 double d = (double)im->test[idx] - im->ref[idx];
@@ -169,6 +181,13 @@ static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc
                     b->run[bc * k + j] += im->batch[j][idx];
                     grun[ch * k + j] += im->batch[j][idx];
                 }
+                if (cl >= 0) {
+                    pn_chan_stats *cs = &res->cls[cl][ch];
+                    cs->sum_d += d;
+                    cs->sum_ref += im->ref[idx];
+                    cs->var += vr + (k ? 0.0 : im->test_var[idx]);
+                    for (int j = 0; j < k; j++) crun[((long)cl * c + ch) * k + j] += im->batch[j][idx];
+                }
             }
         }
     }
@@ -180,6 +199,29 @@ static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc
     /* With a batch the variance of every sum is the spread of that sum over the renders. */
     for (long bc = 0; bc < nb * c; bc++) b->v[bc] = b->vref[bc] + var_of_mean_d(b->run + bc * k, k);
     for (int ch = 0; ch < c; ch++) res->chan[ch].var += var_of_mean_d(grun + ch * k, k);
+    if (im->classes)
+        for (int cl = 0; cl < PN_CMP_NCLASS; cl++)
+            for (int ch = 0; ch < c; ch++)
+                res->cls[cl][ch].var += var_of_mean_d(crun + ((long)cl * c + ch) * k, k);
+}
+
+/* Per-class scores: the global gate's statistic on each class's pixels, the variance taken at
+ * the null (scaled by R / X, as the global one in score form). */
+static void class_scores(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result *res)
+{
+    if (!im->classes) return;
+    res->have_classes = 1;
+    for (int cl = 0; cl < PN_CMP_NCLASS; cl++) {
+        for (int ch = 0; ch < im->nchan; ch++) {
+            pn_chan_stats *s = &res->cls[cl][ch];
+            double x = s->sum_d + s->sum_ref;
+            if (o->score_form && !im->ref_var && s->sum_ref > 0.0 && x > 0.0) s->var *= s->sum_ref / x;
+            int exact;
+            s->z = sum_z(s->sum_d, s->var, s->sum_ref, res->class_pixels[cl], res->dof, o, &exact);
+            s->rel_bias = s->sum_ref != 0.0 ? s->sum_d / s->sum_ref : NAN;
+            s->rel_stderr = s->sum_ref != 0.0 ? sqrt(s->var) / fabs(s->sum_ref) : NAN;
+        }
+    }
 }
 
 /* Variance-to-mean ratio of the blocks around (bx, by) with a positive sum and a variance
@@ -221,12 +263,20 @@ static int null_variance(const pn_cmp_images *im, block_acc *b, pn_stat_result *
     for (long bc = 0; bc < nbc; bc++) {
         long bi = bc / c;
         int ch = (int)(bc % c);
-        double r = b->r[bc], x = b->d[bc] + r;
-        if (r > 0.0 && x > 0.0)
+        double r = b->r[bc], x = b->d[bc] + r, w = 0.0;
+        if (r > 0.0 && x > 0.0) {
             b->v[bc] = wald[bc] * r / x;
-        else if (r > 0.0)
-            b->v[bc] = r * neighbourhood_ratio(b, wald, nbx, nby, (int)(bi % nbx),
-                                               (int)(bi / nbx), c, ch);
+            w = wald[bc] / x;
+        } else if (r > 0.0) {
+            w = neighbourhood_ratio(b, wald, nbx, nby, (int)(bi % nbx), (int)(bi / nbx), c, ch);
+            b->v[bc] = r * w;
+        }
+        /* The scaled-Poisson counts behind the null variance (cmp_gates.h): expected r / w,
+         * observed x / w (x >= 0 for the counts to mean anything). */
+        if (w > 0.0 && x >= 0.0) {
+            b->lam[bc] = r / w;
+            b->nobs[bc] = x / w;
+        }
         if (im->nbatch == 0) res->chan[ch].var += b->v[bc];
     }
     free(wald);
@@ -285,6 +335,51 @@ static int pixel_scores(const pn_cmp_images *im, const pn_stat_opts *o, const bl
     return 0;
 }
 
+/* Normal score of an observed count n (real, >= 0) under N ~ Poisson(lam): the one-sided tail
+ * on n's side of lam (gamma functions continue it to real n), mapped to the z with the same
+ * tail; 0 when that tail exceeds 1/2 (a discrete count can sit on both sides of the median). */
+double pn_cmp_poisson_z(double n, double lam)
+{
+    if (!(lam > 0.0) || !(n >= 0.0)) return 0.0;
+    if (n > lam) {
+        double p = n > 0.0 ? pn_gamma_p(n, lam) : 1.0; /* P(N >= n) */
+        return p < 0.5 ? pn_normal_isf(p) : 0.0;
+    }
+    double p = pn_gamma_q(n + 1.0, lam); /* P(N <= n) */
+    return p < 0.5 ? -pn_normal_isf(p) : 0.0;
+}
+
+/* The variance check (cmp_gates.h): per channel, sum z_b^2 over the blocks with a large
+ * expected count (channels are tested apart: a grey scene's three are one image three times);
+ * the channel whose mean z_b^2 is furthest from 1 (in log) is reported. */
+static void variance_check(const block_acc *b, const pn_stat_opts *o, pn_stat_result *res, long nbc,
+                           int c)
+{
+    res->var_blocks = 0;
+    res->var_ratio = NAN;
+    res->var_p_limit = pn_sidak_alpha(o->alpha_var, c);
+    double worst = -1.0;
+    for (int ch = 0; ch < c; ch++) {
+        double sum = 0.0;
+        int used = 0;
+        for (long bc = ch; bc < nbc; bc += c) {
+            if (!(b->lam[bc] >= PN_CMP_VARCHECK_MIN) || !isfinite(res->block_z[bc])) continue;
+            sum += res->block_z[bc] * res->block_z[bc];
+            used++;
+        }
+        if (!used) continue;
+        double ratio = sum / used, dev = fabs(log(ratio > 0.0 ? ratio : 1e-300));
+        if (dev > worst) {
+            worst = dev;
+            res->var_blocks = used;
+            res->var_chi2 = sum;
+            res->var_ratio = ratio;
+            res->var_p = pn_chi2_cdf(sum, used);
+            res->var_chan = ch;
+        }
+    }
+}
+
 /* Block scores, chi-square per channel and the worst block. */
 static void block_scores(const pn_cmp_images *im, const pn_stat_opts *o, const block_acc *b,
                          pn_stat_result *res)
@@ -297,6 +392,11 @@ static void block_scores(const pn_cmp_images *im, const pn_stat_opts *o, const b
             long bc = bi * c + ch;
             int exact;
             double z = sum_z(b->d[bc], b->v[bc], b->r[bc], b->n[bi], res->dof, o, &exact);
+            if (o->poisson_tail && b->lam[bc] >= 0.0 && b->lam[bc] < PN_CMP_POISSON_MAX) {
+                z = pn_cmp_poisson_z(b->nobs[bc], b->lam[bc]);
+                exact = 0;
+                res->poisson_blocks++;
+            }
             res->block_z[bc] = z;
             if (exact) continue;
             res->chan[ch].blocks_used++;
@@ -350,9 +450,23 @@ static void add_gates(const pn_cmp_images *im, const pn_stat_opts *o, const pn_s
     pn_gate_add(gates, "block_max", fabs(r->worst_z) <= r->z_block_limit, fabs(r->worst_z),
                 r->z_block_limit, "max |z_b| <= z*(alpha %g, %d blocks of %dx%d x channels)",
                 o->alpha_block, used, o->block, o->block);
-    pn_gate_add(gates, "block_chi2", pmin >= r->chi2_p_limit, pmin, r->chi2_p_limit,
-                "min over channels P(chi2_#blocks >= sum z_b^2) >= %g (p %g over %d channels)",
-                r->chi2_p_limit, o->p_chi2, im->nchan);
+    if (!o->correlated)
+        pn_gate_add(gates, "block_chi2", pmin >= r->chi2_p_limit, pmin, r->chi2_p_limit,
+                    "min over channels P(chi2_#blocks >= sum z_b^2) >= %g (p %g over %d channels)",
+                    r->chi2_p_limit, o->p_chi2, im->nchan);
+    if (o->variance_check && !o->correlated && r->var_blocks > 0) {
+        /* Two-sided: the mean z_b^2 outside [0.8, 1.25] AND improbable under chi^2 (either
+         * tail at alpha_var); the band keeps a small model error of huge images from failing,
+         * the tail keeps a few blocks' noise from failing. */
+        double lo = r->var_p, hi = pn_chi2_sf(r->var_chi2, r->var_blocks);
+        int over = r->var_ratio < 0.8 && lo < r->var_p_limit;
+        int under = r->var_ratio > 1.25 && hi < r->var_p_limit;
+        pn_gate_add(gates, "variance", !over && !under, r->var_ratio, r->var_ratio < 1.0 ? 0.8 : 1.25,
+                    "mean z_b^2 (worst of %d channels, %d blocks >= %g counts) in [0.8, 1.25] or "
+                    "chi2 tails >= %.3g (P low %.3g, high %.3g): %s",
+                    im->nchan, r->var_blocks, PN_CMP_VARCHECK_MIN, r->var_p_limit, lo, hi,
+                    over ? "variance over-stated" : under ? "variance under-stated (or biased)" : "calibrated");
+    }
     pn_gate_add(gates, "pixel_gross", r->gross_fraction <= o->gross_frac, r->gross_fraction,
                 o->gross_frac, "fraction of pixels with |z_i| > %.3f (alpha %g over %ld values)"
                 " <= %g", r->z_pixel_limit, o->alpha_pixel, r->npix * im->nchan, o->gross_frac);
@@ -374,20 +488,26 @@ int pn_stat_eval(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result 
     b.d = calloc((size_t)nbc * 5, sizeof(double));
     b.n = calloc((size_t)res->nbx * res->nby, sizeof(long));
     b.run = calloc((size_t)nbc * (k ? k : 1), sizeof(double));
+    b.lam = malloc((size_t)nbc * 2 * sizeof(double));
     double *grun = calloc((size_t)c * (k ? k : 1), sizeof(double));
+    double *crun = calloc((size_t)PN_CMP_NCLASS * c * (k ? k : 1), sizeof(double));
     res->block_z = calloc((size_t)nbc, sizeof(double));
     int rc = -1;
-    if (b.d && b.n && b.run && grun && res->block_z) {
+    if (b.d && b.n && b.run && b.lam && grun && crun && res->block_z) {
+        b.nobs = b.lam + nbc;
+        for (long i = 0; i < nbc; i++) b.lam[i] = -1.0, b.nobs[i] = 0.0;
         b.r = b.d + nbc;
         b.v = b.r + nbc;
         b.vpix = b.v + nbc;
         b.vref = b.vpix + nbc;
-        accumulate(im, o, &b, res, grun);
+        accumulate(im, o, &b, res, grun, crun);
         rc = 0;
         if (o->score_form && !im->ref_var) rc = null_variance(im, &b, res);
         if (rc == 0) {
             block_scores(im, o, &b, res);
+            variance_check(&b, o, res, nbc, c);
             global_scores(im, o, res);
+            class_scores(im, o, res);
             rc = pixel_scores(im, o, &b, res);
         }
     }
@@ -400,7 +520,9 @@ int pn_stat_eval(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result 
     free(b.d);
     free(b.n);
     free(b.run);
+    free(b.lam);
     free(grun);
+    free(crun);
     return rc;
 }
 

@@ -23,7 +23,29 @@
  * |z| is inflated (measured: 75 % false alarms on a 16-spp penumbra; 0.5 % with the score
  * form). A block with no non-zero sample (X_b = 0, V_b = 0) borrows the variance-to-mean
  * ratio of its 3x3 block neighbourhood. The global variance is the sum of the blocks' (with a
- * batch: the batch's global variance, scaled by R / X the same way). */
+ * batch: the batch's global variance, scaled by R / X the same way).
+ *
+ * Small counts (score form): the null variance V_b R_b / X_b is the scaled-Poisson model of a
+ * block sum, X = w N with N ~ Poisson(lambda), w = V_b / X_b the variance-to-mean ratio (the
+ * weight of one "hit" of a hit-or-miss estimator). Its normal approximation fails where the
+ * expected count lambda_0 = R_b / w is small (skewness 1 / sqrt(lambda_0)): one lucky hit in a near-dark block of a
+ * cosine-sampled render (lambda_0 = 0.016) scored |z| = 7.6. Such blocks (lambda_0 below
+ * PN_CMP_POISSON_MAX) are scored by the exact Poisson tail of the observed count n = X_b / w,
+ * P(N >= n) = P(n, lambda_0) or P(N <= n) = Q(n + 1, lambda_0) (regularised incomplete gamma,
+ * continuous in n), mapped to the normal score with the same one-sided tail (0 when the smaller
+ * tail exceeds 1/2): a valid, conservative p-value for discrete counts.
+ *
+ * Correlated pixels (a pattern shared by every pixel, opts.correlated): the blocks of one render
+ * are not independent, so sum z_b^2 is not chi-square with #blocks dof (measured: p = 5e-29 on
+ * an unbiased render). With a batch, each block's t (K - 1 dof) is still exact marginally, so
+ * global and block_max (Sidak, valid for dependent two-sided normal or t scores) stay; the
+ * chi-square is reported but not gated, and the report says why.
+ *
+ * Variance calibration (gate "variance", on unless opts.variance_check = 0): sum z_b^2 over the
+ * blocks whose expected count is large (lambda_0 >= PN_CMP_VARCHECK_MIN, where z_b is close to
+ * normal) against the LOWER tail of chi^2 with that many dof: a variance layer that over-states
+ * the error (which only loosens every other gate) fails here by name. An under-stated variance
+ * fails block_chi2's upper tail. Not applied with correlated pixels. */
 #ifndef PN_CMP_GATES_H
 #define PN_CMP_GATES_H
 
@@ -33,6 +55,8 @@ extern "C" {
 
 #define PN_CMP_MAX_CHAN 4
 #define PN_CMP_MAX_GATES 16
+#define PN_CMP_POISSON_MAX 100.0  /* blocks with lambda_0 below this: exact Poisson tail */
+#define PN_CMP_VARCHECK_MIN 50.0  /* blocks with lambda_0 at least this: variance check */
 
 /* One decision, as reported: the statistic, the limit it is held to and the rule in words. */
 typedef struct pn_gate {
@@ -67,7 +91,15 @@ typedef struct pn_cmp_images {
     const float *test_var; /* variance of the test mean; NULL when a batch is given */
     int nbatch;            /* K independent renders behind `test`, or 0 */
     const float *const *batch;
+    const unsigned char *classes; /* per pixel class code (< PN_CMP_NCLASS) for attribution, or NULL */
 } pn_cmp_images;
+
+/* Attribution (reported, not gated): the global statistics restricted to each class of pixels
+ * (penumbra reference --classes): background, lit, penumbra, umbra, unlit, emitter. "+3 % in
+ * penumbra pixels, lit pixels unbiased" points at visibility; "-1 % everywhere" at a pdf or a
+ * normalisation. Variance as for the global gate (score form, or the batch's spread). */
+#define PN_CMP_NCLASS 6
+extern const char *const pn_cmp_class_names[PN_CMP_NCLASS];
 
 typedef struct pn_stat_opts {
     int block;           /* block side, pixels (default 8) */
@@ -80,6 +112,10 @@ typedef struct pn_stat_opts {
     int score_form;      /* 1: analytic blocks use the variance under the null (default) */
     double det_rtol;     /* a sum whose variance is 0 must match within */
     double det_atol;     /*   rtol |sum ref| + atol * #pixels (1e-5, 1e-7) */
+    int poisson_tail;    /* 1: small-count blocks by the exact Poisson tail (default) */
+    int correlated;      /* 1: pixels share samples; block_chi2 and variance not gated (0) */
+    int variance_check;  /* 1: the two-sided variance gate (default) */
+    double alpha_var;    /* its alpha per tail, Sidak over channels (1e-3) */
 } pn_stat_opts;
 
 void pn_stat_opts_default(pn_stat_opts *o);
@@ -109,6 +145,14 @@ typedef struct pn_stat_result {
     double gross_fraction, mean_z, ks_d;
     double max_abs_z;
     int max_x, max_y, max_c;
+    long poisson_blocks;       /* block-channels scored by the exact Poisson tail */
+    int have_classes;
+    long class_pixels[PN_CMP_NCLASS];
+    pn_chan_stats cls[PN_CMP_NCLASS][PN_CMP_MAX_CHAN]; /* sum_d, sum_ref, var, z, rel_* only */
+    int var_blocks, var_chan;  /* blocks in the variance check, of its worst channel */
+    double var_chi2, var_p;    /* their sum z_b^2 and its lower tail P(chi2_dof <= sum) */
+    double var_ratio;          /* sum z_b^2 / var_blocks: ~1 when the variance is calibrated */
+    double var_p_limit;
 } pn_stat_result;
 
 /* Computes every statistic and appends the four gates to `gates` (if not NULL). Returns 0, or
@@ -116,6 +160,9 @@ typedef struct pn_stat_result {
 int pn_stat_eval(const pn_cmp_images *im, const pn_stat_opts *opts, pn_stat_result *res,
                  pn_gate_list *gates, char *err, int errlen);
 void pn_stat_result_free(pn_stat_result *res);
+
+/* Normal score of a scaled-Poisson count n >= 0 under Poisson(lam) (see above). */
+double pn_cmp_poisson_z(double n, double lam);
 
 /* mean[i] = (1/K) sum_k batch[k][i] for n values. */
 void pn_batch_mean(const float *const *batch, int k, long n, float *mean);

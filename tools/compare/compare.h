@@ -22,6 +22,7 @@ struct Options {
     std::string test_var, ref_var;       // sibling variance images
     std::string json_path, strip_path;
     std::string mask_path, bands_path;   // pov mode
+    std::string classes_path;            // pixel classes for attribution (analytic, mc)
     bool quiet = false;
     int threads = 0; // 0: OpenImageIO's default (all cores)
     bool exact = false;
@@ -60,6 +61,7 @@ struct Outcome {
     bool have_pov = false;
     pn_pov_result pov{};
     std::vector<unsigned char> mask;
+    std::vector<unsigned char> classes;
     bool have_golden = false, have_golden_var = false;
     pn_golden_result golden{}, golden_var{};
     pn_gate_list gates{};

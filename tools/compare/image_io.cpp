@@ -1,5 +1,6 @@
 // image_io.cpp - OpenImageIO reading and the hard input checks (see image_io.h).
 #include "image_io.h"
+#include "cmp_gates.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -649,6 +650,26 @@ std::vector<unsigned char> read_mask(const std::string &path, int width, int hei
         for (size_t i = 0; i < mask.size(); i++)
             if (raw.at((int)c, i) != 0.0f) mask[i] = 1;
     return mask;
+}
+
+std::vector<unsigned char> read_classes(const std::string &path, int width, int height)
+{
+    Raw raw = read_raw(path);
+    if (raw.width != width || raw.height != height)
+        fail(path + ": class map is " + std::to_string(raw.width) + "x" +
+             std::to_string(raw.height) + ", the images are " + std::to_string(width) + "x" +
+             std::to_string(height));
+    std::vector<unsigned char> cls((size_t)width * height, 0);
+    for (size_t i = 0; i < cls.size(); i++) {
+        float v = raw.at(0, i);
+        if (!(v >= 0.0f && v < (float)PN_CMP_NCLASS) || v != (float)(int)v)
+            fail(path + ": pixel (" + std::to_string(i % (size_t)width) + ", " +
+                 std::to_string(i / (size_t)width) + ") has class " + std::to_string(v) +
+                 " (expected an integer code 0.." + std::to_string(PN_CMP_NCLASS - 1) +
+                 " from penumbra reference --classes)");
+        cls[i] = (unsigned char)v;
+    }
+    return cls;
 }
 
 void match_layout(const Image &ref, Image &test)

@@ -50,6 +50,9 @@ std::vector<unsigned char> read_mask(const std::string &path, int width, int hei
 // The hard checks, each throwing InputError. match_layout: same size and the same colour
 // channel names (test's channels are put in the reference's order). check_values: finite
 // colour values, finite and non-negative variance; `role` names the image in the message.
+// A class map written by `penumbra reference --classes` (codes in channel 0); the same size as
+// the images; a value that is not a class code is an input error naming the pixel.
+std::vector<unsigned char> read_classes(const std::string &path, int width, int height);
 void match_layout(const Image &ref, Image &test);
 void check_values(const Image &img, const char *role, int nthreads);
 

@@ -120,6 +120,10 @@ void run_stats(Outcome &o, const std::vector<Image> &batch)
     im.test_var = batch.empty() ? o.test.variance.px.data() : nullptr;
     im.nbatch = (int)batch.size();
     im.batch = batch.empty() ? nullptr : ptr.data();
+    if (!o.opt.classes_path.empty()) {
+        o.classes = read_classes(o.opt.classes_path, im.width, im.height);
+        im.classes = o.classes.data();
+    }
     char err[256] = "";
     if (pn_stat_eval(&im, &o.opt.stat, &o.stats, statistical ? &o.gates : nullptr, err,
                      sizeof err))

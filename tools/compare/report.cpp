@@ -67,6 +67,28 @@ void print_stats(const Outcome &o)
                 s.mean_z, s.ks_d, s.pix_tested ? 100.0 * s.n_abs_z_gt3 / s.pix_tested : 0.0,
                 s.max_abs_z, s.max_x, s.max_y, chan(o, s.max_c).c_str(), s.n_gross,
                 100.0 * s.gross_fraction, s.z_pixel_limit, s.n_zero_var_mismatch);
+    if (s.have_classes) {
+        std::printf("  by pixel class (attribution, not gated; the channel of largest |z|):\n");
+        for (int cl = 0; cl < PN_CMP_NCLASS; cl++) {
+            if (!s.class_pixels[cl]) continue;
+            int w = 0;
+            for (int c = 1; c < s.nchan; c++)
+                if (std::fabs(s.cls[cl][c].z) > std::fabs(s.cls[cl][w].z)) w = c;
+            const pn_chan_stats &k = s.cls[cl][w];
+            std::printf("    %-10s %7ld px  %s: relative bias %+.3e +- %.3e, z %.3f\n",
+                        pn_cmp_class_names[cl], s.class_pixels[cl], chan(o, w).c_str(), k.rel_bias,
+                        k.rel_stderr, k.z);
+        }
+    }
+    if (s.poisson_blocks)
+        std::printf("  small counts: %ld block-channels scored by the exact Poisson tail "
+                    "(expected count < %g)\n", s.poisson_blocks, PN_CMP_POISSON_MAX);
+    if (o.opt.stat.correlated)
+        std::printf("  correlated pixels: block_chi2 and the variance check not gated (the blocks "
+                    "of one render share samples)\n");
+    else if (s.var_blocks)
+        std::printf("  variance check: mean z_b^2 %.4f over %d blocks (P low %.3g)\n", s.var_ratio,
+                    s.var_blocks, s.var_p);
 }
 
 void print_pov(const Outcome &o)
@@ -206,11 +228,39 @@ json_t *stats_json(const Outcome &o)
         num(s.z_pixel_limit), "zero_variance_mismatch", (json_int_t)s.n_zero_var_mismatch);
     json_t *lim = json_pack("{s:o, s:o, s:o}", "z_global", num(s.z_global_limit), "z_block",
                             num(s.z_block_limit), "chi2_p", num(s.chi2_p_limit));
-    return json_pack("{s:s, s:i, s:i, s:i, s:i, s:b, s:o, s:o, s:o, s:o, s:o}", "form",
+    json_t *var = json_pack("{s:b, s:i, s:o, s:o, s:o, s:o, s:o}", "checked",
+                            o.opt.stat.variance_check && !o.opt.stat.correlated && s.var_blocks > 0,
+                            "blocks", s.var_blocks, "min_expected_count", num(PN_CMP_VARCHECK_MIN),
+                            "sum_z2", num(s.var_chi2), "mean_z2", num(s.var_ratio), "p_low",
+                            num(s.var_p), "alpha", num(s.var_p_limit));
+    json_t *root = json_pack("{s:s, s:i, s:i, s:i, s:i, s:b, s:o, s:o, s:o, s:o, s:o}", "form",
                      variance_form(o), "batch", o.nbatch,
                      "block_size", b, "blocks_x", s.nbx, "blocks_y", s.nby, "pixel_pool",
                      o.opt.stat.pixel_pool, "channels", chans, "chi2_over_m", num(s.chi2_over_m),
                      "worst_block", worst, "pixels", pix, "limits", lim);
+    json_object_set_new(root, "variance_check", var);
+    if (s.have_classes) {
+        json_t *cls = json_array();
+        for (int cl = 0; cl < PN_CMP_NCLASS; cl++) {
+            json_t *cc = json_array();
+            for (int c = 0; c < s.nchan; c++) {
+                const pn_chan_stats &k = s.cls[cl][c];
+                json_array_append_new(cc, json_pack("{s:s, s:o, s:o, s:o, s:o, s:o, s:o}", "name",
+                                                    chan(o, c).c_str(), "sum_diff", num(k.sum_d),
+                                                    "sum_ref", num(k.sum_ref), "var_sum", num(k.var),
+                                                    "rel_bias", num(k.rel_bias), "rel_stderr",
+                                                    num(k.rel_stderr), "z", num(k.z)));
+            }
+            json_array_append_new(cls, json_pack("{s:s, s:i, s:I, s:o}", "class",
+                                                 pn_cmp_class_names[cl], "code", cl, "pixels",
+                                                 (json_int_t)s.class_pixels[cl], "channels", cc));
+        }
+        json_object_set_new(root, "classes", cls);
+    }
+    json_object_set_new(root, "correlated_pixels", json_boolean(o.opt.stat.correlated));
+    json_object_set_new(root, "poisson_blocks", json_integer((json_int_t)s.poisson_blocks));
+    json_object_set_new(root, "chi2_gated", json_boolean(!o.opt.stat.correlated));
+    return root;
 }
 
 json_t *pov_json(const Outcome &o)

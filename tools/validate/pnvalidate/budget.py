@@ -30,9 +30,23 @@ class Config:
 
     @property
     def batched(self):
-        """Pixels are not independent, or the render's own variance is not that of its
-        estimate: the gates then need batch means over K seeds (validation.md)."""
+        """K copies of the pattern: the render's own variance is not that of a stratified or
+        QMC estimate (it over-states it 10-100x), so K randomised replicates give it."""
         return self.fixed or self.pattern != "independent"
+
+    @property
+    def replicated(self):
+        """A randomised (per-pixel) stratified, grid, Halton or Sobol pattern: one render with
+        --replicates K, whose variance layer is the variance of the replicates' mean,
+        calibrated for the pattern; its pixels stay independent, so every gate applies."""
+        return self.batched and not self.fixed
+
+    @property
+    def correlated(self):
+        """One pattern shared by every pixel: the pixels of a render are correlated, so only
+        the spread over K seeds of each sum is a variance (compare --test-batch), and
+        block_chi2 and the variance check do not apply (compare --correlated-pixels)."""
+        return self.fixed
 
 
 @dataclass
@@ -51,6 +65,7 @@ class Budget:
     conv_counts: tuple = (1, 4, 16, 64, 256)
     experiment_res: tuple = (256, 256)
     family_alpha: float = 0.01   # false-alarm rate of a whole run (every configuration x gate)
+    seed_offset: int = 0         # added to every seed of the run (--seed-offset): disjoint streams
     gate_alpha: float = 0.01     # per gate, set by set_family() from the number of configurations
     notes: list = field(default_factory=list)
 
@@ -100,19 +115,38 @@ def get(name):
     raise ValueError(name)
 
 
-def set_family(budget, n_checks):
-    """Splits the run's false-alarm rate over the three calibrated gates (global, block_max,
-    block_chi2) of n_checks comparisons by Sidak: alpha = 1 - (1 - family)^(1 / (3 n)). Without
-    it, 14 configurations at compare's defaults (alpha 0.01 per gate) would raise a false alarm
-    in about a quarter of runs; the pixel_gross gate (a fraction of Sidak-limit exceedances)
-    adds a negligible rate and keeps its default."""
-    budget.gate_alpha = 1.0 - (1.0 - budget.family_alpha) ** (1.0 / (3 * max(1, n_checks)))
+GATES_INDEPENDENT = 5  # global, block_max, block_chi2, variance (two tails)
+GATES_CORRELATED = 2   # global, block_max
+
+
+def set_family(budget, configs):
+    """Splits the run's false-alarm rate over the calibrated gates of its comparisons by Sidak:
+    alpha = 1 - (1 - family)^(1 / n_tests), n_tests = 5 per configuration with independent
+    pixels (global, block_max, block_chi2 and the variance check's two tails) and 2 with
+    correlated ones (global, block_max). Without it, 14 configurations at compare's defaults
+    (alpha 0.01 per gate) would raise a false alarm in about a quarter of runs; the
+    pixel_gross gate (a fraction of Sidak-limit exceedances) adds a negligible rate and keeps
+    its default. `configs` is the list of Config objects gated (one per scene and config), or
+    a number of comparisons with independent pixels."""
+    if isinstance(configs, int):
+        n = GATES_INDEPENDENT * configs
+    else:
+        n = sum(GATES_CORRELATED if c.correlated else GATES_INDEPENDENT for c in configs)
+    budget.gate_alpha = 1.0 - (1.0 - budget.family_alpha) ** (1.0 / max(1, n))
     return budget
 
 
-def gate_options(budget):
+def gate_options(budget, cfg=None):
     a = "%.6g" % budget.gate_alpha
-    return ["--alpha-global", a, "--alpha-block", a, "--p-chi2", a]
+    opts = ["--alpha-global", a, "--alpha-block", a, "--p-chi2", a, "--alpha-var", a]
+    if cfg is not None and cfg.correlated:
+        opts.append("--correlated-pixels")
+    return opts
+
+
+def seed(budget, s):
+    """Seed s of the run (pilots 9001, batches 1..2K), shifted by --seed-offset."""
+    return int(s) + budget.seed_offset
 
 
 def restrict(budget, estimators=None, patterns=None):

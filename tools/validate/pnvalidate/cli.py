@@ -8,7 +8,7 @@ from .runner import BadInput, StepError
 
 USAGE = """usage: penumbra validate [SCENES...] --out DIR [--budget quick|full] [--jobs N] [--threads T]
                          [--estimators LIST] [--patterns LIST] [--skip PARTS] [--resolution WxH]
-                         [--cache DIR] [--keep-renders] [--quiet]
+                         [--cache DIR] [--keep-renders] [--seed-offset N] [--quiet]
        penumbra validate --image THEIRS.exr [--image ...] --scene SCENE.json --out DIR [options]
 Renders every canonical scene (default: all in scenes/ except bench_heavy) with every estimator
 x pattern of the budget, gates each against the analytic reference with penumbra compare, runs
@@ -26,6 +26,8 @@ estimator and gate); 2: bad input.
   --resolution WxH  render and reference size (default: each scene's film)
   --cache DIR       reference cache (default: DIR/../.penumbra-cache)
   --keep-renders    keep the rendered EXR files (default: removed once measured)
+  --seed-offset N   add N >= 0 to every seed of the run (pilots, renders, convergence,
+                    experiment): the same run on disjoint random streams (default 0)
   --image FILE      external-image mode: another renderer's image (repeat for several)
   --scene FILE      the scene the --image files show
   --quiet           no progress lines (the summary and the report path are still printed)
@@ -88,6 +90,7 @@ def parse(argv):
     p.add_argument("--resolution")
     p.add_argument("--cache")
     p.add_argument("--keep-renders", action="store_true")
+    p.add_argument("--seed-offset", default="0")
     p.add_argument("--image", action="append", default=[])
     p.add_argument("--scene")
     p.add_argument("--quiet", action="store_true")
@@ -103,6 +106,12 @@ def parse(argv):
     a.patterns = _list(a.patterns, bud.PATTERNS, "--patterns") if a.patterns else None
     a.skip = set(_list(a.skip, SKIPPABLE, "--skip"))
     a.resolution = _res(a.resolution) if a.resolution else None
+    try:
+        a.seed_offset = int(a.seed_offset)
+        if a.seed_offset < 0 or a.seed_offset > 2 ** 62:
+            raise ValueError
+    except ValueError:
+        raise Usage("--seed-offset: expected an integer 0 <= N <= 2^62, got '%s'" % a.seed_offset)
     if a.image and not a.scene:
         raise Usage("--image needs --scene SCENE.json (the scene the image shows)")
     if a.scene and not a.image:

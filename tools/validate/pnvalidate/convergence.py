@@ -20,7 +20,7 @@ def _slope(xs, ys):
     return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx if sxx > 0 else None
 
 
-def run_series(runner, sc, estimator, pattern, counts):
+def run_series(runner, sc, estimator, pattern, counts, seed=1):
     """Renders the scene at every shadow-ray count (1 eye ray at the pixel centre, seed 1) and
     measures RMSE and relative RMSE against the reference, with the render's CPU time."""
     cdir = os.path.join(sc.dir, "convergence")
@@ -31,7 +31,7 @@ def run_series(runner, sc, estimator, pattern, counts):
     try:
         for m in counts:
             exr = os.path.join(cdir, "%s-%s-%d.exr" % (estimator, pattern, m))
-            meta = steps.render(runner, sc.path, exr, 1, m, estimator, pattern, seed=1, res=sc.res)
+            meta = steps.render(runner, sc.path, exr, 1, m, estimator, pattern, seed=seed, res=sc.res)
             rgb, _ = images.read(exr)
             steps.remove_render(exr)
             e = images.rmse(rgb, ref)

@@ -19,7 +19,7 @@ def _key(item):
     return (est, pat, fixed, spp, m)
 
 
-def run(runner, scene, ref, res, outdir):
+def run(runner, scene, ref, res, outdir, seed=1):
     """ref: a ReferenceCache.get() result at `res`. Returns the report's experiment section."""
     edir = os.path.join(outdir, "experiment")
     os.makedirs(edir, exist_ok=True)
@@ -55,7 +55,7 @@ def _measure(runner, scene, item, res, edir, ref_rgb, scale, outdir):
              "shadow_rays": m, "image": None, "rel_mse": None, "rel_variance_render": None,
              "cpu_seconds": None, "efficiency": None, "error": None}
     try:
-        meta = steps.render(runner, scene, exr, spp, m, est, pat, fixed, seed=1, res=res)
+        meta = steps.render(runner, scene, exr, spp, m, est, pat, fixed, seed=seed, res=res)
         rgb, _ = images.read(exr)
         steps.remove_render(exr)
         images.write_png(rgb, png, scale)

@@ -33,15 +33,29 @@ FALLBACK_NOTE = ("single image without a variance layer: variance estimated from
                  "or more independent renders (repeat --image) or a variance layer for full gates.")
 
 
-def run(runner, cache, paths, scene, outdir, budget):
-    """Returns (report scene entry, entries); raises BadInput for unusable inputs."""
+def run(runner, cache, paths, scene, outdir, budget, resolution=None):
+    """Returns (report scene entry, entries); raises BadInput for unusable inputs: integer or
+    non-linear pixels, and an image whose size is not the scene's film (or `resolution`, the
+    size the user says the images were rendered at): a resampled image is a footprint average,
+    not the pixel-centre values the reference holds."""
+    for p in paths:
+        why = images.encoding_problem(p)
+        if why:
+            raise BadInput(why)
     sizes = [images.size(p) for p in paths]
     for p, s in zip(paths, sizes):
         if s != sizes[0]:
             raise BadInput("%s: size %dx%d differs from %s (%dx%d)"
                            % (p, s[0], s[1], paths[0], sizes[0][0], sizes[0][1]))
     res = sizes[0]
-    scene_hash, _ = steps.scene_info(runner, scene, outdir)
+    scene_hash, film = steps.scene_info(runner, scene, outdir)
+    want = tuple(resolution) if resolution else tuple(film)
+    if tuple(res) != want:
+        raise BadInput("%s: size %dx%d is not the %s %dx%d; a resized image is not the pixel-centre "
+                       "values the reference holds (render at that size, or pass --resolution %dx%d "
+                       "if the image was rendered at %dx%d)"
+                       % (paths[0], res[0], res[1], "--resolution" if resolution else "scene's film",
+                          want[0], want[1], res[0], res[1], res[0], res[1]))
     name = os.path.splitext(os.path.basename(scene))[0]
     sc = SceneRun(name, scene, scene_hash, res, outdir)
     sc.ref = cache.get(scene, scene_hash, res)
@@ -78,7 +92,8 @@ def run(runner, cache, paths, scene, outdir, budget):
         v_path = os.path.join(xdir, "fallback_variance.exr")
         images.write_exr(v_path, var)
         entries.append(_gate(runner, sc, budget, "images-fallback" if k > 1 else "image-fallback",
-                             paths, xdir, outdir, test=m_path, test_var=v_path))
+                             paths, xdir, outdir, test=m_path, test_var=v_path,
+                             extra=["--no-variance-check"]))
     runner.progress("external images: %s" % method)
     section = {"scene": name, "scene_path": scene, "scene_hash": scene_hash, "width": res[0],
                "height": res[1], "images": [os.path.abspath(p) for p in paths], "method": method,
@@ -88,11 +103,14 @@ def run(runner, cache, paths, scene, outdir, budget):
     return section, entries
 
 
-def _gate(runner, sc, budget, cid, inputs, xdir, outdir, test=None, batch=None, test_var=None):
+def _gate(runner, sc, budget, cid, inputs, xdir, outdir, test=None, batch=None, test_var=None, extra=()):
+    """One comparison. The fallback variance comes from the residual itself, so checking the
+    variance's calibration against that residual would be circular: it passes
+    --no-variance-check."""
     cjson = os.path.join(xdir, "compare_%s.json" % cid)
     strip = os.path.join(xdir, "strip_%s.png" % cid)
     rc, rep = steps.compare(runner, sc.ref["path"], test, cjson, strip, batch=batch, test_var=test_var,
-                            extra=bud.gate_options(budget))
+                            extra=bud.gate_options(budget) + list(extra), classes=sc.ref.get("classes"))
     entry = {"id": cid, "inputs": [os.path.abspath(p) for p in inputs], "gated": True,
              "status": "error", "gates": [], "failed_gates": [], "error": None,
              "compare_json": os.path.relpath(cjson, outdir),

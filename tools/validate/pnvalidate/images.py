@@ -27,6 +27,29 @@ def size(path):
     return s.width, s.height
 
 
+# Pixel formats that hold radiance as it was computed (floating point); an integer format is
+# quantised and, in practice, display-encoded.
+FLOAT_FORMATS = ("half", "float", "double")
+
+
+def encoding_problem(path):
+    """Why the pixels of path cannot be taken as linear radiance, or None: integer (quantised,
+    usually display-encoded: 8-bit PNG/JPEG/TIFF) pixels, or a colour space OpenImageIO reports
+    as non-linear (sRGB, Rec709, a gamma)."""
+    spec = _open(path).spec()
+    fmt = str(spec.format)
+    if fmt not in FLOAT_FORMATS:
+        bits = spec.get_int_attribute("oiio:BitsPerSample", 0) or {"uint8": 8, "uint16": 16}.get(fmt, 0)
+        return ("%s: %s integer pixels (%s): a verdict needs linear floating-point radiance "
+                "(OpenEXR, PFM or float TIFF); an integer image is quantised and display-encoded"
+                % (path, "%d-bit" % bits if bits else "quantised", fmt))
+    cs = spec.get_string_attribute("oiio:ColorSpace", "")
+    if cs and cs.lower() not in ("linear", "scene_linear", "lin_srgb", "linear_srgb", "lin_rec709", "raw"):
+        return ("%s: colour space %s (non-linear): a verdict needs linear radiance; write the "
+                "renderer's linear output" % (path, cs))
+    return None
+
+
 def channels(path):
     return tuple(_open(path).spec().channelnames)
 

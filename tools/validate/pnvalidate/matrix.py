@@ -43,7 +43,7 @@ def pilot(runner, sc, estimator, budget):
     Per channel, because a coloured scene's channels differ (two_lights)."""
     out = os.path.join(sc.dir, "pilot_%s.exr" % estimator)
     steps.render(runner, sc.path, out, 1, budget.pilot_rays, estimator, "independent",
-                 seed=9001, res=sc.res)
+                 seed=bud.seed(budget, 9001), res=sc.res)
     rgb, var = images.read(out, want_variance=True)
     steps.remove_render(out)
     runner.progress("pilot %s %s" % (sc.name, estimator))
@@ -74,22 +74,28 @@ def _rel(path, outdir):
     return os.path.relpath(path, outdir) if path else None
 
 
-def _render_all(runner, sc, cfg, rays, seeds, cdir, exrs, metas):
+def _render_all(runner, sc, cfg, rays, seeds, cdir, exrs, metas, budget):
+    """The renders of one stage: with a replicated pattern, one render of K replicates (its
+    seed is the stage's first; the replicates' seeds derive from it), else one per seed."""
+    if cfg.replicated:
+        seeds = seeds[:1]
     for seed in seeds:
         exr = os.path.join(cdir, "render_s%d.exr" % seed)
         metas.append(steps.render(runner, sc.path, exr, 1, rays, cfg.estimator, cfg.pattern,
-                                  cfg.fixed, seed, sc.res))
+                                  cfg.fixed, bud.seed(budget, seed), sc.res,
+                                  replicates=budget.batch if cfg.replicated else 1))
         exrs.append(exr)
 
 
 def _gate(runner, sc, cfg, budget, exrs, cdir):
     cjson, strip = os.path.join(cdir, "compare.json"), os.path.join(cdir, "strip.png")
-    if cfg.batched:
+    classes = sc.ref.get("classes")
+    if cfg.correlated:
         rc, rep = steps.compare(runner, sc.ref["path"], None, cjson, strip, batch=exrs,
-                                extra=bud.gate_options(budget))
+                                extra=bud.gate_options(budget, cfg), classes=classes)
     else:
         rc, rep = steps.compare(runner, sc.ref["path"], exrs[0], cjson, strip,
-                                extra=bud.gate_options(budget))
+                                extra=bud.gate_options(budget, cfg), classes=classes)
     return rc, rep, cjson, strip
 
 
@@ -113,16 +119,20 @@ def run_config(runner, sc, cfg, budget, outdir, keep=False):
         rays = bud.round_for_pattern(cfg.pattern, max(budget.min_rays, rays / 16.0))
         capped = False
     entry = {"id": cfg.id, "estimator": cfg.estimator, "pattern": cfg.pattern,
-             "fixed_pattern": cfg.fixed, "spp": 1, "shadow_rays": rays, "renders": k,
-             "seeds": list(range(1, k + 1)), "stages": [], "gated": True, "status": "error",
-             "variance_source": "batch means over %d seeds" % k if cfg.batched else "variance layer",
-             "correlated_pixels": cfg.fixed, "capped": capped, "gates": [], "failed_gates": [],
+             "fixed_pattern": cfg.fixed, "spp": 1, "shadow_rays": rays,
+             "renders": 1 if cfg.replicated else k, "replicates": k if cfg.replicated else 1,
+             "seeds": [bud.seed(budget, s) for s in range(1, k + 1)], "stages": [], "gated": True,
+             "status": "error",
+             "variance_source": ("batch means over %d seeds" % k if cfg.correlated else
+                                 "variance layer of %d replicates" % k if cfg.replicated else
+                                 "variance layer"),
+             "correlated_pixels": cfg.correlated, "capped": capped, "gates": [], "failed_gates": [],
              "error": None, "planted_bias": None}
     cdir = os.path.join(sc.dir, cfg.id)
     os.makedirs(cdir, exist_ok=True)
     exrs, metas = [], []
     try:
-        _render_all(runner, sc, cfg, rays, entry["seeds"], cdir, exrs, metas)
+        _render_all(runner, sc, cfg, rays, list(range(1, k + 1)), cdir, exrs, metas, budget)
         rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir)
         se = _max_stderr(rep) if rc != 2 else None
         entry["stages"].append({"shadow_rays": rays, "seeds": list(entry["seeds"]),
@@ -137,13 +147,17 @@ def run_config(runner, sc, cfg, budget, outdir, keep=False):
                     for exr in exrs:
                         steps.remove_render(exr)
                 exrs, metas = [], []
-                entry["seeds"] = list(range(k + 1, 2 * k + 1))
+                entry["seeds"] = [bud.seed(budget, s) for s in range(k + 1, 2 * k + 1)]
                 entry["shadow_rays"] = rays2
-                _render_all(runner, sc, cfg, rays2, entry["seeds"], cdir, exrs, metas)
+                _render_all(runner, sc, cfg, rays2, list(range(k + 1, 2 * k + 1)), cdir, exrs, metas, budget)
                 rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir)
                 se = _max_stderr(rep) if rc != 2 else None
                 entry["stages"].append({"shadow_rays": rays2, "seeds": list(entry["seeds"]),
                                         "resolvable_bias": budget.sigmas * se if se is not None else None})
+        if cfg.replicated:
+            entry["seeds"] = entry["seeds"][:1]
+            for st in entry["stages"]:
+                st["seeds"] = st["seeds"][:1]
         entry["planted_bias"] = metas[0].get("planted_bias")
         entry["compare_json"] = _rel(cjson, outdir)
         entry["strip"] = _rel(strip, outdir) if os.path.exists(strip) else None
@@ -182,7 +196,45 @@ def gate_summary(entry, rc, rep, budget):
     entry["resolves_target"] = se is not None and budget.sigmas * se <= budget.target_bias
     entry["relmse"] = rep.get("relmse", {}).get("value")
     entry["relmse_eps"] = rep.get("relmse", {}).get("eps")
+    entry["attribution"] = attribution(rep)
+    vc = rep.get("statistics", {}).get("variance_check")
+    entry["variance_check"] = {k: vc.get(k) for k in ("checked", "blocks", "mean_z2", "p_low")} if vc else None
     return True
+
+
+def attribution(rep):
+    """compare's per-class statistics (reference --classes), the channel of largest |z| per
+    class: [{"class", "pixels", "relative", "stderr", "z"}] for the classes with pixels and a
+    non-zero reference sum, or None when compare had no class map."""
+    out = []
+    for c in rep.get("statistics", {}).get("classes", []) or []:
+        if not c.get("pixels"):
+            continue
+        chans = [ch for ch in c["channels"] if isinstance(ch.get("sum_ref"), (int, float)) and ch["sum_ref"] > 0]
+        if not chans:
+            continue
+        def absz(ch):
+            z = ch.get("z")
+            return float("inf") if isinstance(z, str) else abs(z or 0.0)
+        ch = max(chans, key=absz)
+        z = ch.get("z")
+        out.append({"class": c["class"], "pixels": c["pixels"], "channel": ch["name"],
+                    "relative": ch.get("rel_bias"), "stderr": ch.get("rel_stderr"),
+                    "z": None if isinstance(z, str) else z})
+    return out or None
+
+
+def attribution_text(attr, limit=None):
+    """'penumbra +3.10 % (z 8.2), lit +0.01 % (z 0.3)': classes by decreasing |z|."""
+    if not attr:
+        return ""
+    items = sorted(attr, key=lambda a: -(abs(a["z"]) if a["z"] is not None else float("inf")))
+    parts = []
+    for a in items[:limit]:
+        rel = "%+.2f %%" % (100 * a["relative"]) if a["relative"] is not None else "?"
+        z = "%.1f" % a["z"] if a["z"] is not None else "inf"
+        parts.append("%s %s (z %s)" % (a["class"], rel, z))
+    return ", ".join(parts)
 
 
 def _fill(entry, rc, rep, exrs, metas, sc, budget):

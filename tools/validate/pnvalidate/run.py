@@ -13,6 +13,7 @@ import time
 
 from . import budget as bud
 from . import convergence, experiment, external, plots, povcheck, report_html, steps
+from . import matrix
 from .matrix import SceneRun, pilot, run_config
 from .runner import BadInput, Runner, parallel, write_json
 
@@ -64,6 +65,7 @@ def validate(args, argv, bindir, source_dir, version):
     # References use every CPU: they are few, and the longest (blinds) is on the critical path.
     cache = steps.ReferenceCache(runner, cache_dir, threads=args.cpus)
     budget = bud.restrict(bud.get(args.budget), args.estimators, args.patterns)
+    budget.seed_offset = args.seed_offset
     report = {
         "format": "penumbra-validate/1",
         "command": " ".join(["penumbra", "validate"] + list(argv)),
@@ -72,13 +74,15 @@ def validate(args, argv, bindir, source_dir, version):
         "mode": "image" if args.image else "canonical",
         "budget": {"name": budget.name, "target_bias": budget.target_bias, "sigmas": budget.sigmas,
                    "batch": budget.batch, "safety": budget.safety, "max_samples": budget.max_samples,
+                   "seed_offset": budget.seed_offset,
                    "resolution": "%dx%d" % args.resolution if args.resolution else None},
         "jobs": args.jobs, "threads": args.threads, "cache": cache_dir,
         "planted_bias": os.environ.get("PENUMBRA_PLANT_BIAS") or None,
         "notes": [], "scenes": [], "experiment": None, "external": None,
     }
     if args.image:
-        section, _ = external.run(runner, cache, args.image, os.path.abspath(args.scene), out, budget)
+        section, _ = external.run(runner, cache, args.image, os.path.abspath(args.scene), out, budget,
+                                  resolution=args.resolution)
         report["external"] = section
     else:
         _canonical(args, runner, cache, budget, source_dir, out, report)
@@ -120,7 +124,7 @@ def _canonical(args, runner, cache, budget, source_dir, out, report):
     parallel(args.jobs, phase1, tasks)
     # 2. the gated matrix; the most expensive configurations first (better load balance)
     jobs = [(sc, c) for sc in scs if sc.has_reference for c in budget.matrix]
-    bud.set_family(budget, len(jobs))
+    bud.set_family(budget, [c for _, c in jobs])
     jobs.sort(key=lambda j: -j[0].pilots.get(j[1].estimator, 0))
     runner.expect_steps(len(jobs))
     results = parallel(args.jobs, lambda j: run_config(runner, j[0], j[1], budget, out, args.keep_renders), jobs)
@@ -133,7 +137,8 @@ def _canonical(args, runner, cache, budget, source_dir, out, report):
     if "convergence" not in args.skip:
         cj = [(sc, e, p) for sc in scs if sc.has_reference for e, p in budget.convergence]
         runner.expect_steps(len(cj))
-        cres = parallel(args.jobs, lambda j: convergence.run_series(runner, j[0], j[1], j[2], budget.conv_counts), cj)
+        cres = parallel(args.jobs, lambda j: convergence.run_series(runner, j[0], j[1], j[2], budget.conv_counts,
+                                                                       seed=bud.seed(budget, 1)), cj)
         for (sc, e, p), r in zip(cj, cres):
             conv.setdefault(sc.name, []).append(r)
     # 4. the lecture's experiment on the soft-shadow scene
@@ -146,7 +151,8 @@ def _canonical(args, runner, cache, budget, source_dir, out, report):
         ref = cache.get(exp_sc.path, exp_sc.hash, budget.experiment_res)
         if ref["status"] == "ok":
             runner.expect_steps(sum(len(g[2]) for g in bud.EXPERIMENT))
-            report["experiment"] = experiment.run(runner, exp_sc.path, ref, budget.experiment_res, out)
+            report["experiment"] = experiment.run(runner, exp_sc.path, ref, budget.experiment_res, out,
+                                                  seed=bud.seed(budget, 1))
         else:
             report["notes"].append("experiment not run: no reference: %s" % ref["message"])
     # 5. POV-Ray cross-check
@@ -227,6 +233,8 @@ def _verdict(report):
 
 
 def _detail(c):
+    """The failed gates with value and limit, then where the bias is (the pixel classes by
+    decreasing |z|): 'bias by class: penumbra +3.10 % (z 8.2), lit +0.01 % (z 0.3)'."""
     if c.get("error"):
         return c["error"]
     parts = []
@@ -234,6 +242,9 @@ def _detail(c):
         if not g["passed"]:
             v = "inf" if g["value"] is None else "%.4g" % g["value"]
             parts.append("%s %s (limit %s)" % (g["name"], v, "%.4g" % g["limit"] if g["limit"] is not None else "-"))
+    attr = matrix.attribution_text(c.get("attribution"), limit=3)
+    if attr:
+        parts.append("bias by class: " + attr)
     return "; ".join(parts)
 
 

@@ -15,7 +15,7 @@ def res_arg(res):
 
 
 def render(runner, scene, out, spp, shadow_rays, estimator, pattern, fixed=False, seed=1,
-           res=None, png=None, exposure=None, threads=None):
+           res=None, png=None, exposure=None, threads=None, replicates=1):
     """penumbra render with every sampling option explicit; returns its metadata (OUT.json)."""
     args = [runner.exe("penumbra"), "render", scene, "-o", out, "--quiet",
             "--spp", str(spp), "--shadow-rays", str(shadow_rays), "--light-sampling", estimator,
@@ -28,6 +28,8 @@ def render(runner, scene, out, spp, shadow_rays, estimator, pattern, fixed=False
         args += ["--solid-angle-switch", "1"]
     if res:
         args += ["--resolution", res_arg(res)]
+    if replicates > 1:
+        args += ["--replicates", str(replicates)]
     if png:
         args += ["--png", png]
         if exposure is not None:
@@ -80,11 +82,13 @@ class ReferenceCache:
         return "ref_%s_%s_%s" % (scene_hash, res_arg(res), self.version)
 
     def get(self, scene, scene_hash, res):
-        """Returns {"status": "ok"|"unavailable", "path", "cached", "seconds", "message"}."""
+        """Returns {"status": "ok"|"unavailable", "path", "classes", "cached", "seconds",
+        "message"}; "classes" is the pixel-class map (reference --classes) beside the image."""
         base = os.path.join(self.dir, self.key(scene_hash, res))
-        path, refused = base + ".exr", base + ".refused"
-        if os.path.exists(path):
-            return {"status": "ok", "path": path, "cached": True, "seconds": None, "message": None}
+        path, refused, classes = base + ".exr", base + ".refused", base + ".classes.exr"
+        if os.path.exists(path) and os.path.exists(classes):
+            return {"status": "ok", "path": path, "classes": classes, "cached": True, "seconds": None,
+                    "message": None}
         if os.path.exists(refused):
             with open(refused) as f:
                 msg = f.read().strip()
@@ -93,17 +97,21 @@ class ReferenceCache:
         # sharing the cache never see half a reference.
         fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".exr", dir=self.dir)
         os.close(fd)
+        tmp_cls = tmp[:-4] + ".classes.exr"
         args = [self.runner.exe("penumbra-reference"), scene, "-o", tmp, "--resolution", res_arg(res),
-                "--threads", str(self.threads), "--quiet"]
+                "--threads", str(self.threads), "--quiet", "--classes", tmp_cls]
         rc, _, err, dt = self.runner.run(args, expect=None)
         if rc == 0:
+            os.replace(tmp_cls, classes)   # the class map first: the image marks a complete entry
             os.replace(tmp, path)
             meta = os.path.splitext(tmp)[0] + ".json"
             if os.path.exists(meta):
                 os.remove(meta)
-            return {"status": "ok", "path": path, "cached": False, "seconds": dt, "message": None}
-        if os.path.exists(tmp):
-            os.remove(tmp)
+            return {"status": "ok", "path": path, "classes": classes, "cached": False, "seconds": dt,
+                    "message": None}
+        for t in (tmp, tmp_cls):
+            if os.path.exists(t):
+                os.remove(t)
         msg = err.strip().splitlines()[-1] if err.strip() else "exit %d" % rc
         if rc == 2:
             with open(refused, "w") as f:
@@ -113,7 +121,7 @@ class ReferenceCache:
 
 
 def compare(runner, ref, test, json_out, strip=None, mode="analytic", batch=None, test_var=None,
-            extra=()):
+            extra=(), classes=None):
     """penumbra compare; returns (exit status, report). Exit 1 (a gate failed) and 2 (bad input)
     are results, not errors: both come back with the report compare wrote."""
     args = [runner.exe("penumbra-compare"), "--mode", mode, ref]
@@ -123,6 +131,8 @@ def compare(runner, ref, test, json_out, strip=None, mode="analytic", batch=None
         args.append(test)
     if test_var:
         args += ["--test-var", test_var]
+    if classes:
+        args += ["--classes", classes]
     args += ["--json", json_out, "--quiet", "--threads", str(runner.threads)]
     if strip:
         args += ["--strip", strip]
