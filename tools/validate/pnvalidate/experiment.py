@@ -34,7 +34,7 @@ def run(runner, scene, ref, res, outdir, seed=1):
         for item in items:
             k = _key(item)
             if k not in measured:
-                measured[k] = _measure(runner, scene, item, res, edir, ref_rgb, scale, outdir)
+                measured[k] = _measure(runner, scene, item, res, edir, ref_rgb, scale, outdir, seed)
             m = dict(measured[k])
             m["label"] = item[0]
             out_items.append(m)
@@ -46,7 +46,7 @@ def run(runner, scene, ref, res, outdir, seed=1):
                     "seconds of the render; efficiency = 1 / (relative MSE x time)."}
 
 
-def _measure(runner, scene, item, res, edir, ref_rgb, scale, outdir):
+def _measure(runner, scene, item, res, edir, ref_rgb, scale, outdir, seed=1):
     label, est, pat, fixed, spp, m = item
     name = "%s-%s%s-%dx%d" % (est, pat, "-fixed" if fixed else "", spp, m)
     exr = os.path.join(edir, name + ".exr")
