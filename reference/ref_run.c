@@ -27,12 +27,15 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
      * closed form = fully visible, umbra = fully hidden, or boolean = partly visible). */
     uint64_t lit = w->stats.closed - before.closed, hid = w->stats.umbra - before.umbra,
              part = w->stats.boolean - before.boolean;
+    /* A partial evaluation whose visible part has no measure (an edge-on contact) counts as
+     * hidden: a penumbra pixel has some light. */
+    bool dark = out[0] == 0.0 && out[1] == 0.0 && out[2] == 0.0;
     pn_ref_class c = emitter                        ? PN_REF_CLASS_EMITTER
                      : w->stats.points == before.points ? PN_REF_CLASS_BACKGROUND
+                     : lit + hid + part == 0            ? PN_REF_CLASS_UNLIT
+                     : dark                             ? PN_REF_CLASS_UMBRA
                      : part > 0 || (lit > 0 && hid > 0) ? PN_REF_CLASS_PENUMBRA
-                     : lit > 0                          ? PN_REF_CLASS_LIT
-                     : hid > 0                          ? PN_REF_CLASS_UMBRA
-                                                        : PN_REF_CLASS_UNLIT;
+                                                        : PN_REF_CLASS_LIT;
     out[3] = (double)c;
     return rc;
 }

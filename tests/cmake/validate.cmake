@@ -47,3 +47,10 @@ add_test(NAME replicates_calibration
          COMMAND ${PN_VAL_PY} ${PROJECT_SOURCE_DIR}/tests/validate/replicates_calibration.py
                  ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} ${PN_VAL_WORK}/replicates)
 set_tests_properties(replicates_calibration PROPERTIES LABELS "validate" TIMEOUT 120)
+
+# `penumbra reference --classes`: the class of every pixel agrees with the exact values and with
+# the soft-shadow scene's geometry; refused for probes and as a duplicate output.
+add_test(NAME reference_classes
+         COMMAND ${PN_VAL_PY} ${PROJECT_SOURCE_DIR}/tests/validate/reference_classes.py
+                 ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} ${PN_VAL_WORK}/reference-classes)
+set_tests_properties(reference_classes PROPERTIES LABELS "validate;reference" TIMEOUT 300)

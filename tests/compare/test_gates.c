@@ -221,6 +221,152 @@ static void test_batch(void **state)
     pn_stat_result_free(&r);
 }
 
+
+/* The exact Poisson tail (cmp_gates.h), against scipy.stats.poisson/norm 1.10:
+ * norm.isf(poisson.sf(n - 1, lam)) above the mean, -norm.isf(poisson.cdf(n, lam)) below. */
+static void test_poisson_z(void **state)
+{
+    (void)state;
+    near(pn_cmp_poisson_z(1.0, 0.0165), 2.135389088614087, 1e-9);
+    near(pn_cmp_poisson_z(5.0, 1.0), 2.6819384005469966, 1e-9);
+    near(pn_cmp_poisson_z(0.0, 3.0), -1.6469217205277145, 1e-9);
+    /* a count on the median's far side: P(N <= 0 | 0.0165) = 0.98 > 1/2, so z = 0 */
+    assert_true(pn_cmp_poisson_z(0.0, 0.0165) == 0.0);
+    assert_true(pn_cmp_poisson_z(2.0, 0.0) == 0.0);
+}
+
+/* The near-dark cornell_box block (docs/compare.md): one hit of 0.004 in a 2x2 block whose
+ * reference is 6.6e-5: the normal score form says 7.657 (by hand: (0.004 - 6.6e-5) /
+ * sqrt(1.6e-5 * 6.6e-5 / 0.004)), the Poisson tail 2.135 (one hit where 0.0165 were expected). */
+static void test_poisson_block(void **state)
+{
+    (void)state;
+    const float ref[4] = {6.6e-5f, 0, 0, 0}, test[4] = {0.004f, 0, 0, 0}, var[4] = {1.6e-5f, 0, 0, 0};
+    pn_cmp_images im = {0};
+    im.width = im.height = 2;
+    im.nchan = 1;
+    im.ref = ref;
+    im.test = test;
+    im.test_var = var;
+    pn_stat_opts o;
+    pn_stat_opts_default(&o);
+    o.block = 2;
+    pn_stat_result r;
+    assert_int_equal(pn_stat_eval(&im, &o, &r, NULL, NULL, 0), 0);
+    near(r.block_z[0], 2.135389088614087, 1e-4);
+    assert_int_equal(r.poisson_blocks, 1);
+    pn_stat_result_free(&r);
+    o.poisson_tail = 0;
+    assert_int_equal(pn_stat_eval(&im, &o, &r, NULL, NULL, 0), 0);
+    near(r.block_z[0], 7.656537115828578, 1e-4);
+    assert_int_equal(r.poisson_blocks, 0);
+    pn_stat_result_free(&r);
+}
+
+/* Gaussian noise of standard deviation sd on a constant 1 (Box-Muller on a fixed LCG). */
+static void noisy(float *x, int n, double sd, unsigned long long seed)
+{
+    for (int i = 0; i < n; i += 2) {
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        double u1 = ((seed >> 11) + 0.5) * 0x1.0p-53;
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        double u2 = ((seed >> 11) + 0.5) * 0x1.0p-53;
+        double r = sqrt(-2.0 * log(u1));
+        x[i] = (float)(1.0 + sd * r * cos(6.283185307179586 * u2));
+        if (i + 1 < n) x[i + 1] = (float)(1.0 + sd * r * sin(6.283185307179586 * u2));
+    }
+}
+
+static const pn_gate *find_gate(const pn_gate_list *g, const char *name)
+{
+    for (int i = 0; i < g->n; i++)
+        if (!strcmp(g->g[i].name, name)) return &g->g[i];
+    return NULL;
+}
+
+/* The variance gate: a calibrated layer passes, x4 and x0.25 fail by name (64x64, 4x4 blocks:
+ * 256 blocks, mean z_b^2 0.25 / 1 / 4; the band and the 1e-3 tails: a false alarm needs a
+ * ~15-sigma excursion of the calibrated case, so the fixed seed is no luck). */
+static void test_variance_gate(void **state)
+{
+    (void)state;
+    enum { W = 64, N = W * W };
+    static float ref[N], test[N], var[N];
+    const double sd = 0.01;
+    noisy(test, N, sd, 12345);
+    const double scale[3] = {1.0, 4.0, 0.25};
+    const int want_pass[3] = {1, 0, 0};
+    for (int s = 0; s < 3; s++) {
+        for (int i = 0; i < N; i++) ref[i] = 1.0f, var[i] = (float)(sd * sd * scale[s]);
+        pn_cmp_images im = {0};
+        im.width = im.height = W;
+        im.nchan = 1;
+        im.ref = ref;
+        im.test = test;
+        im.test_var = var;
+        pn_stat_opts o;
+        pn_stat_opts_default(&o);
+        o.block = 4;
+        pn_stat_result r;
+        pn_gate_list g = {0};
+        assert_int_equal(pn_stat_eval(&im, &o, &r, &g, NULL, 0), 0);
+        const pn_gate *v = find_gate(&g, "variance");
+        assert_non_null(v);
+        assert_int_equal(r.var_blocks, 256);
+        if (v->passed != want_pass[s]) fail_msg("variance x%g: mean z_b^2 %g, passed %d", scale[s], r.var_ratio, v->passed);
+        near(r.var_ratio, 1.0 / scale[s], 0.25);
+        if (s == 1) assert_non_null(strstr(v->rule, "over-stated"));
+        if (s == 2) assert_non_null(strstr(v->rule, "under-stated"));
+        /* correlated pixels: neither block_chi2 nor variance is a gate */
+        o.correlated = 1;
+        pn_gate_list g2 = {0};
+        pn_stat_result_free(&r);
+        assert_int_equal(pn_stat_eval(&im, &o, &r, &g2, NULL, 0), 0);
+        assert_null(find_gate(&g2, "variance"));
+        assert_null(find_gate(&g2, "block_chi2"));
+        assert_non_null(find_gate(&g2, "global"));
+        assert_non_null(find_gate(&g2, "block_max"));
+        pn_stat_result_free(&r);
+    }
+}
+
+/* Attribution: a 3 % bias planted in the class-2 pixels only shows in class 2 (by hand: class
+ * sums 0.03 x 2048 = 61.44 over a reference sum of 2048). */
+static void test_classes(void **state)
+{
+    (void)state;
+    enum { W = 64, N = W * W };
+    static float ref[N], test[N], var[N];
+    static unsigned char cls[N];
+    noisy(test, N, 0.001, 99);
+    for (int i = 0; i < N; i++) {
+        ref[i] = 1.0f;
+        var[i] = 1e-6f;
+        cls[i] = (unsigned char)(i % W < W / 2 ? 1 : 2);
+        if (cls[i] == 2) test[i] += 0.03f;
+    }
+    pn_cmp_images im = {0};
+    im.width = im.height = W;
+    im.nchan = 1;
+    im.ref = ref;
+    im.test = test;
+    im.test_var = var;
+    im.classes = cls;
+    pn_stat_opts o;
+    pn_stat_opts_default(&o);
+    pn_stat_result r;
+    assert_int_equal(pn_stat_eval(&im, &o, &r, NULL, NULL, 0), 0);
+    assert_true(r.have_classes);
+    assert_int_equal(r.class_pixels[1], N / 2);
+    assert_int_equal(r.class_pixels[2], N / 2);
+    assert_int_equal(r.class_pixels[3], 0);
+    near(r.cls[2][0].rel_bias, 0.03, 0.01);
+    assert_true(fabs(r.cls[1][0].rel_bias) < 1e-4);
+    assert_true(fabs(r.cls[1][0].z) < 5.0);
+    assert_true(r.cls[2][0].z > 100.0);
+    pn_stat_result_free(&r);
+}
+
 /* Two-sample (mc) form: V = V_ref + V_test; Sidak limits over channels and blocks. */
 static void test_two_sample(void **state)
 {
@@ -371,6 +517,10 @@ int main(void)
         cmocka_unit_test(test_pixel_pool),
         cmocka_unit_test(test_batch),
         cmocka_unit_test(test_two_sample),
+        cmocka_unit_test(test_poisson_z),
+        cmocka_unit_test(test_poisson_block),
+        cmocka_unit_test(test_variance_gate),
+        cmocka_unit_test(test_classes),
         cmocka_unit_test(test_bad_arguments),
         cmocka_unit_test(test_metrics),
         cmocka_unit_test(test_percentile),

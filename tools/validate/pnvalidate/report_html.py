@@ -5,6 +5,8 @@ relative paths.
 import html
 import os
 
+from .matrix import attribution_text
+
 from .runner import write_text
 
 CSS = """
@@ -130,20 +132,23 @@ def _config_table(configs):
     out = ["<table><tr><th class=l>estimator / pattern</th><th>spp x rays</th><th>renders</th>"
            "<th>rel. bias +- stderr</th><th>z</th><th>resolves</th><th>relMSE (eps .01)</th>"
            "<th>rel. MSE vs exact</th><th>render's rel. variance</th><th>CPU s / render</th>"
-           "<th>efficiency</th><th class=l>gates</th></tr>"]
+           "<th>efficiency</th><th class=l>gates</th><th class=l>bias by pixel class</th></tr>"]
     for c in configs:
         b = c.get("bias") or {}
         gates = c["error"] if c.get("error") else ", ".join(
             "%s%s" % (g["name"], "" if g["passed"] else " FAILED") for g in c["gates"])
         renders = "%d%s" % (c["renders"], " (2nd batch)" if len(c.get("stages", [])) > 1 else "")
+        if c.get("replicates", 1) > 1:
+            renders += " x %d replicates" % c["replicates"]
         out.append("<tr><td class=l>%s %s%s</td><td>%d x %d</td><td>%s</td><td>%s +- %s</td><td>%s</td>"
-                   "<td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td class=l>%s</td></tr>"
+                   "<td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td class=l>%s</td>"
+                   "<td class=l>%s</td></tr>"
                    % (status(c["status"]), e(c["estimator"] + " / " + c["pattern"]),
                       " (fixed)" if c["fixed_pattern"] else "", c["spp"], c["shadow_rays"], renders,
                       pct(b.get("relative"), True), pct(b.get("stderr")), num(b.get("z"), "%.2f"),
                       pct(c.get("resolvable_bias")), num(c.get("relmse")), num(c.get("rel_mse")),
                       num(c.get("rel_variance_render")), num(c.get("cpu_seconds")), num(c.get("efficiency")),
-                      e(gates)))
+                      e(gates), e(attribution_text(c.get("attribution")))))
     out.append("</table>")
     return out
 
@@ -212,14 +217,16 @@ def _external(x):
     if x.get("note"):
         out.append('<div class="warn">Fallback: %s</div>' % e(x["note"]))
     out.append("<table><tr><th class=l>check</th><th>rel. bias +- stderr</th><th>resolves</th>"
-               "<th>relMSE</th><th class=l>gates</th></tr>")
+               "<th>relMSE</th><th class=l>gates</th><th class=l>bias by pixel class</th></tr>")
     for c in x["checks"]:
         b = c.get("bias") or {}
         gates = c["error"] if c.get("error") else ", ".join(
             "%s%s" % (g["name"], "" if g["passed"] else " FAILED") for g in c["gates"])
-        out.append("<tr><td class=l>%s %s</td><td>%s +- %s</td><td>%s</td><td>%s</td><td class=l>%s</td></tr>"
+        out.append("<tr><td class=l>%s %s</td><td>%s +- %s</td><td>%s</td><td>%s</td><td class=l>%s</td>"
+                   "<td class=l>%s</td></tr>"
                    % (status(c["status"]), e(c["id"]), pct(b.get("relative"), True), pct(b.get("stderr")),
-                      pct(c.get("resolvable_bias")), num(c.get("relmse")), e(gates)))
+                      pct(c.get("resolvable_bias")), num(c.get("relmse")), e(gates),
+                      e(attribution_text(c.get("attribution")))))
     out.append("</table>")
     for c in x["checks"]:
         if c.get("strip"):
@@ -231,13 +238,20 @@ def _definitions(r):
     b = r["budget"]
     return ["<h2>How to read this report</h2><ul class=note>",
             "<li><b>Gates</b> are penumbra compare's (docs/compare.md): global bias z, block z (Sidak max "
-            "and chi-square over 8x8 blocks), per-pixel gross errors; a configuration passes when all pass.</li>",
+            "and chi-square over 8x8 blocks; near-dark blocks by the exact Poisson tail), the variance check "
+            "(an over- or under-stated variance fails by name), per-pixel gross errors; a configuration "
+            "passes when all pass.</li>",
+            "<li><b>bias by pixel class</b>: the global statistic restricted to the reference's pixel classes "
+            "(lit, penumbra, umbra, unlit, light seen directly), by decreasing |z|: a bias in penumbra pixels "
+            "only points at visibility, the same bias everywhere at a pdf or a normalisation.</li>",
             "<li><b>rel. bias +- stderr</b>: sum(test - ref) / sum(ref) with its standard error, channel of "
             "largest |z|. <b>resolves</b>: %g x the largest channel stderr, the smallest global bias this "
             "run detects at %g sigma (target %s).</li>" % (b["sigmas"], b["sigmas"], pct(b["target_bias"])),
-            "<li><b>Batch means</b>: patterns other than independent are rendered with %d seeds; the gates use "
-            "the spread over the seeds (the renderer's own variance is not that of a stratified or QMC "
-            "estimate, and a fixed pattern correlates the pixels).</li>" % b["batch"],
+            "<li><b>Replicates and batches</b>: a randomised stratified, grid, Halton or Sobol pattern is rendered "
+            "as %d independently randomised replicates (render --replicates), whose variance layer is the "
+            "variance of their mean (the renderer's own variance is not that of a stratified or QMC estimate); "
+            "a fixed pattern correlates the pixels and is rendered with %d seeds, gated with the spread over "
+            "the seeds, without block_chi2 and the variance check.</li>" % (b["batch"], b["batch"]),
             "<li><b>rel. MSE vs exact</b>: mean (x - r)^2 / mean(r)^2 of one render, the normalisation of the "
             "renderer's own <i>mean relative variance</i>; <b>efficiency</b> = 1 / (rel. MSE x CPU seconds "
             "of one render). CPU time, not wall time, because validate runs several steps at once.</li>",
