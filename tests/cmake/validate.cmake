@@ -54,3 +54,13 @@ add_test(NAME reference_classes
          COMMAND ${PN_VAL_PY} ${PROJECT_SOURCE_DIR}/tests/validate/reference_classes.py
                  ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} ${PN_VAL_WORK}/reference-classes)
 set_tests_properties(reference_classes PROPERTIES LABELS "validate;reference" TIMEOUT 300)
+
+# validate --image refuses integer / non-linear pixels and a size that is not the film's.
+add_test(NAME validate_inputs COMMAND ${PN_VAL_RUN} inputs)
+set_tests_properties(validate_inputs PROPERTIES LABELS "validate" TIMEOUT 300)
+# The quick budget over every canonical scene: .ci/run runs it after `make check` (label
+# validate-all, ~8 CPU-minutes); at seed offsets 1000 and 2000 under the label full.
+add_test(NAME validate_quick_all COMMAND ${PN_VAL_RUN} quick-all)
+set_tests_properties(validate_quick_all PROPERTIES LABELS "validate;validate-all" TIMEOUT 3600)
+add_test(NAME validate_quick_offsets COMMAND ${PN_VAL_RUN} offsets)
+set_tests_properties(validate_quick_offsets PROPERTIES LABELS "validate;full" TIMEOUT 7200)

@@ -15,6 +15,11 @@ Cases:
   external        --image: our render passes (exit 0), a copy scaled by 1.01 fails (exit 1); the
                   same two without their variance layer go through the documented fallback.
   bad-input       unknown scene, bad option values, --image without --scene: exit 2, one line.
+  quick-all       the quick budget on every canonical scene (what .ci/run adds to `make check`):
+                  exit 0, every scene and configuration present and passing, 0.5 % resolved.
+  offsets         the quick budget on every scene at --seed-offset 1000 and 2000 (label full).
+  inputs          --image refusals: an 8-bit sRGB PNG, a float image of the wrong size (exit 2,
+                  one line saying why); the same size accepted with --resolution.
   full            the full budget, every canonical scene (label full).
 
 The planted cases restrict the matrix to area and solid-angle sampling with the independent
@@ -70,10 +75,82 @@ def fresh(work, name):
     return d
 
 
+def expect_pass(rc, so, what):
+    """A failed run prints its summary's FAIL lines, so a red CI says which gate failed."""
+    if rc != 0:
+        fails = [l for l in so.splitlines() if l.startswith("FAIL ")]
+        raise Fail("%s exited %d:\n  %s" % (what, rc, "\n  ".join(fails) or so[-2000:]))
+
+
+def canonical(src):
+    import glob
+    return sorted(os.path.splitext(os.path.basename(p))[0] for p in glob.glob(os.path.join(src, "scenes", "*.json"))
+                  if not p.endswith(".bands.json") and not p.endswith("bench_heavy.json"))
+
+
+def check_all_scenes(src, out, rep):
+    names = [s["name"] for s in rep["scenes"]]
+    expect(sorted(names) == canonical(src), "scenes %s, expected %s" % (names, canonical(src)))
+    for s in rep["scenes"]:
+        expect(s["reference"]["status"] == "ok", "%s: no reference" % s["name"])
+        expect(len(s["configs"]) == 14, "%s: %d configurations, expected 14" % (s["name"], len(s["configs"])))
+        bad = [c["id"] for c in s["configs"] if c["status"] != "pass"]
+        expect(not bad, "%s: %s did not pass" % (s["name"], bad))
+    expect(rep["resolution"]["meets_target"], "smallest resolvable bias %s > 0.5 %%" % rep["resolution"]["worst"])
+
+
+def case_quick_all(b, src, work, offsets=(0,)):
+    for off in offsets:
+        out = fresh(work, "quick-all-%d" % off)
+        rc, so, _ = validate(b, ["--budget", "quick", "--out", out, "--quiet", "--seed-offset", str(off)])
+        expect_pass(rc, so, "quick validation of every scene at seed offset %d" % off)
+        rep = check_report(src, out)
+        expect(rep["budget"]["seed_offset"] == off, "seed offset %s recorded, expected %d" % (rep["budget"]["seed_offset"], off))
+        check_all_scenes(src, out, rep)
+        print("quick, all scenes, seed offset %d: PASS, worst resolvable %.3f %%, %.0f s CPU"
+              % (off, 100 * rep["resolution"]["worst"], rep["cpu_seconds"]))
+
+
+def case_inputs(b, src, work):
+    """validate --image refuses what a verdict cannot rest on (docs/validate.md)."""
+    sys.path.insert(0, os.path.join(os.path.dirname(b), "lib"))
+    from pnvalidate import images
+    import numpy as np
+    import OpenImageIO as oiio
+    d = fresh(work, "inputs")
+    os.makedirs(d)
+    scene = os.path.join(src, "scenes", "soft_shadow.json")
+    exr = os.path.join(d, "r64.exr")
+    subprocess.run([os.path.join(b, "penumbra"), "render", scene, "-o", exr, "--shadow-rays", "64",
+                    "--pattern", "independent", "--resolution", "64x64", "--png", os.path.join(d, "r64.png"),
+                    "--quiet"], check=True)
+    # a 32x32 box-filtered copy: another size than the film (128x128), and resampled
+    rgb, _ = images.read(exr)
+    small = rgb.reshape(32, 2, 32, 2, 3).mean(axis=(1, 3))
+    images.write_exr(os.path.join(d, "box32.exr"), small)
+    cases = [("r64.png", "8-bit"), ("box32.exr", "is not the scene's film")]
+    for name, needle in cases:
+        rc, so, se = validate(b, ["--image", os.path.join(d, name), "--scene", scene, "--out", os.path.join(d, "o"), "--quiet"])
+        lines = se.strip().splitlines()
+        expect(rc == 2, "--image %s: exit %d, expected 2" % (name, rc))
+        expect(len(lines) == 1 and needle in lines[0] and name in lines[0],
+               "--image %s: stderr is not one line naming the file and %r: %r" % (name, needle, se))
+    # the right size given explicitly is accepted (and the unresampled render passes)
+    rc, so, se = validate(b, ["--image", exr, "--scene", scene, "--resolution", "64x64", "--out", os.path.join(d, "o64"), "--quiet"])
+    expect_pass(rc, so, "--image r64.exr --resolution 64x64")
+    # a 16-bit integer TIFF is refused too
+    buf = oiio.ImageBuf(oiio.ImageSpec(64, 64, 3, oiio.UINT16))
+    buf.set_pixels(oiio.ROI(0, 64, 0, 64, 0, 1, 0, 3), np.clip(rgb / rgb.max(), 0, 1).astype(np.float32))
+    tif = os.path.join(d, "r64.tif")
+    buf.write(tif)
+    rc, so, se = validate(b, ["--image", tif, "--scene", scene, "--resolution", "64x64", "--out", os.path.join(d, "o16"), "--quiet"])
+    expect(rc == 2 and "integer" in se, "--image r64.tif (uint16): exit %d: %r" % (rc, se))
+
+
 def case_quick(b, src, work):
     out = fresh(work, "quick")
     rc, so, _ = validate(b, ["soft_shadow", "--budget", "quick", "--out", out, "--quiet"])
-    expect(rc == 0, "quick validation of the correct renderer exited %d" % rc)
+    expect_pass(rc, so, "quick validation of the correct renderer")
     expect("result: PASS" in so, "summary does not say PASS")
     rep = check_report(src, out)
     expect(rep["result"] == "pass" and rep["exit_status"] == 0, "report.json result is not pass")
@@ -189,7 +266,7 @@ def case_bad_input(b, src, work):
 def case_full(b, src, work):
     out = fresh(work, "full")
     rc, so, _ = validate(b, ["--budget", "full", "--out", out, "--quiet"])
-    expect(rc == 0, "full validation exited %d" % rc)
+    expect_pass(rc, so, "full validation")
     rep = check_report(src, out)
     import glob
     canon = [p for p in glob.glob(os.path.join(src, "scenes", "*.json"))
@@ -206,6 +283,8 @@ def main(argv):
     b, src, work, case = argv[1:]
     os.makedirs(work, exist_ok=True)
     cases = {"quick": case_quick, "external": case_external, "bad-input": case_bad_input, "full": case_full,
+             "quick-all": case_quick_all, "inputs": case_inputs,
+             "offsets": lambda *a: case_quick_all(*a, offsets=(1000, 2000)),
              "planted-scale": lambda *a: case_planted(*a, "scale=1.01", check_scale),
              "planted-region": lambda *a: case_planted(*a, "region=1.03", check_region),
              "planted-cos": lambda *a: case_planted(*a, "drop-light-cos", check_cos)}
