@@ -64,3 +64,11 @@ add_test(NAME validate_quick_all COMMAND ${PN_VAL_RUN} quick-all)
 set_tests_properties(validate_quick_all PROPERTIES LABELS "validate;validate-all" TIMEOUT 3600)
 add_test(NAME validate_quick_offsets COMMAND ${PN_VAL_RUN} offsets)
 set_tests_properties(validate_quick_offsets PROPERTIES LABELS "validate;full" TIMEOUT 7200)
+
+# The measured per-gate false-alarm rate over ~1000 unbiased comparisons of every estimator x
+# pattern class (tools/dev/false_alarms.py; docs/validate.md "False-alarm rate"): label
+# falsealarm, left out of make check (~15 CPU-minutes).
+add_test(NAME false_alarms
+         COMMAND ${PN_VAL_PY} ${PROJECT_SOURCE_DIR}/tools/dev/false_alarms.py
+                 ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/false-alarms)
+set_tests_properties(false_alarms PROPERTIES LABELS "validate;falsealarm" TIMEOUT 7200)
