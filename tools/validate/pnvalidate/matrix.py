@@ -104,18 +104,23 @@ def run_config(runner, sc, cfg, budget, outdir, keep=False):
     report entry (docs/report-schema.json, scene.configs[]).
 
     Independent pattern: one render with the pilot's sample count. Randomised stratified, grid
-    and QMC patterns (batch means): their variance is below the independent pattern's by a
-    factor the pilot cannot know (often 10-100x), so they start with 1/16 of that count per
-    render; if compare's standard error of that batch does not resolve the target, a second,
-    independent batch (new seeds) gets the count extrapolated from it (variance ~ 1/n, which
-    over-estimates the need of a pattern whose variance falls faster) and is the one gated.
-    Fixed patterns correlate the pixels: one batch at the pilot's count, resolution reported."""
+    and QMC patterns (one render of K replicates): their variance is below the independent
+    pattern's by a factor the pilot cannot know (often 10-100x), so they start with 1/16 of that
+    count per replicate. For both, if compare's standard error of that first stage does not
+    resolve the target, a second, independent stage (new seeds) gets the count extrapolated from
+    it (variance ~ 1/n, which over-estimates the need of a pattern whose variance falls faster)
+    and is the one gated; the decision reads the first stage's variance, never its mean.
+    Fixed patterns correlate the pixels: one batch of K seeds at the pilot's count / K,
+    resolution reported."""
     s2 = sc.pilots.get(cfg.estimator, float("nan"))
     if not math.isfinite(s2) or s2 <= 0:
         s2 = 1.0  # a black or exact image: any count resolves it; keep the minimum
     rays, k, capped = bud.plan(budget, cfg, s2, sc.npix)
-    two_stage = cfg.batched and not cfg.fixed
-    if two_stage:
+    # Every configuration with independent pixels gets a second stage when its first does not
+    # resolve the target: the pilot's 16-ray variance can under-state an estimator's (measured:
+    # sphere_horizon area/independent resolved 0.501 % from the pilot's count).
+    two_stage = not cfg.fixed
+    if cfg.replicated:
         rays = bud.round_for_pattern(cfg.pattern, max(budget.min_rays, rays / 16.0))
         capped = False
     entry = {"id": cfg.id, "estimator": cfg.estimator, "pattern": cfg.pattern,
