@@ -12,6 +12,7 @@
 #include "atomic_file.h"
 #include "cli.h"
 #include "commands.h"
+#include "defect.h"
 #include "exr_io.h"
 #include "png_io.h"
 #include "probes.h"
@@ -360,6 +361,19 @@ static json_t *work_json(const pn_render_stats *st, bool partial) {
                      (json_int_t)st->non_finite_pixels);
 }
 
+#ifdef PN_TEST_DEFECTS
+/* Test-hooks build only (defect.h): the planted defect named by PENUMBRA_TEST_DEFECT, handed
+ * to the library before anything renders; an unknown name is bad input. */
+static int test_defect_from_env(pn_error *err) {
+    const char *v = getenv("PENUMBRA_TEST_DEFECT");
+    pn_defect d = PN_DEFECT_NONE;
+    if (v && *v && pn_defect_parse(v, &d))
+        return pn_error_set(err, PN_EXIT_BAD_INPUT, "PENUMBRA_TEST_DEFECT: unknown defect '%s' (see penumbra test-defects)", v);
+    pn_defect_set(d);
+    return 0;
+}
+#endif
+
 int pn_cmd_render(int argc, char **argv, pn_error *err) {
     render_args a;
     char *cmd = command_line(argc, argv); /* before getopt permutes argv */
@@ -367,6 +381,12 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         free(cmd);
         return -1;
     }
+#ifdef PN_TEST_DEFECTS
+    if (test_defect_from_env(err)) {
+        free(cmd);
+        return -1;
+    }
+#endif
     pn_scene sc;
     if (pn_scene_load(a.scene, &sc, err)) {
         free(cmd);
@@ -410,6 +430,20 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     meta = json_pack("{s:s, s:s, s:s, s:s, s:o}", "format", "penumbra-render/1", "command", cmd, "scene", a.scene,
                      "scene_hash", sc.hash, "options", options_json(&sc, &a));
     if (it.bias.text) json_object_set_new(meta, "planted_bias", json_string(it.bias.text));
+#ifdef PN_TEST_DEFECTS
+    if (pn_defect_active != PN_DEFECT_NONE) {
+        const char *name = pn_defect_name(pn_defect_active);
+        if (!a.quiet)
+            fprintf(stderr, "penumbra render: WARNING: planted defect active (PENUMBRA_TEST_DEFECT=%s): output is wrong on purpose\n", name);
+        json_object_set_new(meta, "test_defect", json_string(name));
+        if (!it.bias.text) {
+            char text[96];
+            snprintf(text, sizeof text, "test-defect=%s", name);
+            json_object_set_new(meta, "planted_bias", json_string(text));
+        }
+    }
+    json_object_set_new(meta, "test_hooks", json_true());
+#endif
     json_object_set_new(meta, "visibility", json_string(pn_visibility_name(pn_world_visibility(world))));
     if (a.probes) {
         E = calloc(nprobes ? nprobes : 1, sizeof *E);

@@ -6,5 +6,9 @@
 #include "error.h"
 
 int pn_cmd_render(int argc, char **argv, pn_error *err);
+#ifdef PN_TEST_DEFECTS
+/* Test-hooks build only: `penumbra test-defects` prints the planted defects (defect.h) as JSON. */
+int pn_cmd_test_defects(int argc, char **argv, pn_error *err);
+#endif
 
 #endif

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "defect.h"
 #include "intersect.h"
 #include "integrator_impl.h"
 
@@ -48,6 +49,9 @@ int pn_integrator_init(pn_integrator *it, const pn_scene *scene, const pn_world 
     it->sa_switch_ratio = PN_SA_SWITCH_DEFAULT;
     it->fast_float = true;
     if (pn_planted_bias_parse(getenv("PENUMBRA_PLANT_BIAS"), &it->bias, err)) return -1;
+    if (PN_DEFECT(LIGHT_COS_DROPPED)) it->bias.drop_light_cos = true;
+    if (PN_DEFECT(DISK_WARP_NAIVE)) dw = PN_DISK_NAIVE;
+    if (PN_DEFECT(TRIANGLE_WARP_NAIVE)) tw = PN_TRI_NAIVE;
     return pn_lights_init(&it->lights, scene, world, s->light_selection, dw, tw, err);
 }
 
@@ -78,6 +82,7 @@ static uint64_t sample_directional(const pn_integrator *it, pn_vec3 x, pn_vec3 n
         pn_vec3 wl = cosine ? pn_sample_cosine_hemisphere(u) : pn_sample_hemisphere(u);
         pn_vec3 w = pn_add(pn_add(pn_scale(t, wl.x), pn_scale(b, wl.y)), pn_scale(n, wl.z));
         double pdf = cosine ? pn_cosine_hemisphere_pdf(wl.z) : pn_hemisphere_pdf(wl.z);
+        if (PN_DEFECT(COSINE_PDF_UNIFORM) && cosine) pdf = pn_hemisphere_pdf(wl.z);
         if (wl.z > 0.0 && pdf > 0.0) trace_emission(it, x, w, self, wl.z / pdf, f);
         double y[3] = {f[0] * scale[0], f[1] * scale[1], f[2] * scale[2]};
         pn_accum3_add(acc, y);
@@ -94,6 +99,12 @@ void pn_integrator_sample(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t
         for (int c = 0; c < 3; ++c) biased[c] = scale[c] * f;
         scale = biased;
     }
+    double defect_scale[3];
+    if (PN_DEFECT(MISSING_INV_N) && pattern->count > 1) {
+        double f = (double)pattern->count / (double)(pattern->count - 1); /* sum / (N - 1) */
+        for (int c = 0; c < 3; ++c) defect_scale[c] = scale[c] * f;
+        scale = defect_scale;
+    }
     switch (it->s.light_sampling) {
     case PN_LS_HEMISPHERE:
     case PN_LS_COSINE: cnt->rays += sample_directional(it, x, n, self, pattern, scale, acc); break;
@@ -106,7 +117,7 @@ void pn_integrator_sample(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t
 void pn_integrator_sample_points(const pn_integrator *it, int m, const pn_shade_point *pts,
                                  const pn_pattern_gen *pattern, bool randomise, pn_accum3 *acc,
                                  pn_sample_counts *cnt) {
-    if (!it->bias.text && pn_integrator_area_points_apply(it)) {
+    if (!it->bias.text && !PN_DEFECT_GENERAL() && pn_integrator_area_points_apply(it)) {
         cnt->rays += pn_integrator_sample_area_points(it, m, pts, pattern, randomise, acc);
         return;
     }

@@ -1,6 +1,7 @@
 /* integrator_area.c - the area-sampling estimator, a block of shadow samples at a time. */
 #include "integrator_impl.h"
 
+#include "defect.h"
 #include "shadow_block.h"
 #include "simd.h"
 
@@ -25,7 +26,8 @@ typedef struct area_pass {
  * stored. Returns false when the pass is not of that kind; *c <= 0 when x sees the light's
  * back (every weight 0). */
 static inline const pn_prim *fan_light(const pn_integrator *it, const pn_light_info *li) {
-    if (!li || li->nprims != 1 || li->light->emission != PN_EMISSION_LAMBERTIAN || it->bias.drop_light_cos)
+    if (!li || li->nprims != 1 || li->light->emission != PN_EMISSION_LAMBERTIAN || it->bias.drop_light_cos ||
+        PN_DEFECT_GENERAL())
         return NULL;
     const pn_prim *p = &pn_world_prims(it->world)[li->first_prim];
     return p->type == PN_PRIM_PARALLELOGRAM ? p : NULL;
@@ -97,11 +99,13 @@ PN_VECTOR_CLONES static void area_block_points(const pn_integrator *it, const ar
          * Lambertian emitter; only an isotropic one needs |d|. */
         double dx = pn_dot(n, d), dy = -pn_dot(lp.n, d);
         double g = 0.0;
-        bool front_ok = dy > 0.0 || (dy < 0.0 && l->light->two_sided && !l->is_sphere);
+        bool two_sided = l->light->two_sided || PN_DEFECT(TWO_SIDED_EMITTER);
+        bool front_ok = dy > 0.0 || (dy < 0.0 && two_sided && !l->is_sphere);
         if (dx > 0.0 && front_ok)
             g = l->light->emission == PN_EMISSION_LAMBERTIAN && !it->bias.drop_light_cos
                     ? dx * fabs(dy) / (r2 * r2 * lp.pdf_area * pick)
                     : dx / (r2 * sqrt(r2) * lp.pdf_area * pick);
+        if (PN_DEFECT(DISTANCE_NOT_SQUARED)) g *= sqrt(r2); /* cos cos / r */
         b->yx[j] = lp.p.x, b->yy[j] = lp.p.y, b->yz[j] = lp.p.z;
         b->target[j] = lp.prim;
         b->g[j] = g;

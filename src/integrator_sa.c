@@ -3,6 +3,7 @@
 
 #include <string.h>
 
+#include "defect.h"
 #include "intersect.h"
 #include "sa_block.h"
 #include "shadow_block.h"
@@ -111,7 +112,8 @@ static inline const pn_sa_light *sa_for(sa_cache *c, const pn_integrator *it, co
 
 /* Probability of choosing light l and, for a mesh, its triangle `prim`. */
 static inline double light_pick_prob(const pn_lights *ls, const pn_light_info *li, int32_t prim) {
-    double p = (ls->selection == PN_SELECT_ALL || ls->n == 1) ? 1.0 : pn_lights_pick_pmf(ls, (int)(li - ls->info));
+    double p = (ls->selection == PN_SELECT_ALL || ls->n == 1 || PN_DEFECT(MIS_MISSING_PICK_PMF))
+                   ? 1.0 : pn_lights_pick_pmf(ls, (int)(li - ls->info));
     return p * pn_light_prim_pmf(li, prim);
 }
 
@@ -125,6 +127,43 @@ typedef struct sa_light_sample {
     double pdf_w;  /* pick * p_tri * pdf of w */
     bool fallback;
 } sa_light_sample;
+
+#ifdef PN_TEST_DEFECTS
+/* The planted solid-angle defects (defect.h) on one drawn sample; true: the sample is dropped. */
+static bool defect_sample(const pn_integrator *it, const pn_sa_light *L, const pn_prim *p, pn_vec3 x, pn_vec3 n,
+                          pn_rng *extra, pn_sa_sample *res) {
+    (void)it;
+    bool solid = L->branch == PN_SA_SOLID && !res->used_fallback;
+    if (PN_DEFECT(SA_HORIZON_RESAMPLE))
+        for (int k = 0; k < 16 && solid && !(pn_dot(n, res->w) > 0.0); ++k) {
+            pn_vec2 v = pn_v2(pn_rng_next(extra), pn_rng_next(extra));
+            double pdf = res->pdf; /* kept: the pdf is not renormalised to the part above the horizon */
+            if (!pn_sa_light_sample(L, v, extra, res) || !(res->pdf > 0.0)) return true;
+            res->pdf = pdf;
+        }
+    if (PN_DEFECT(SPHERE_PDF_COSTHETA) && p->type == PN_PRIM_SPHERE && solid) {
+        double cos_t = pn_dot(res->w, pn_normalize(pn_sub(p->p, x)));
+        if (!(cos_t < 1.0)) return true;
+        res->pdf = 1.0 / (2.0 * PN_PI * (1.0 - cos_t));
+    }
+    if (PN_DEFECT(RECT_SA_PDF_PLANAR) && p->type == PN_PRIM_PARALLELOGRAM && solid) {
+        pn_vec3 d = pn_sub(pn_madd(pn_madd(p->p, p->a, 0.5), p->b, 0.5), x);
+        double r = pn_length(d), omega = p->area * fabs(pn_dot(p->n, d)) / (r * r * r);
+        if (!(omega > 0.0)) return true;
+        res->pdf = 1.0 / omega;
+    }
+    if (PN_DEFECT(DISK_SA_PDF_BOX) && p->type == PN_PRIM_DISK && solid) res->pdf = 1.0 / L->u.disk.box.area;
+    if (PN_DEFECT(SA_FLOAT_FAR_LIGHT) && solid && (p->type == PN_PRIM_PARALLELOGRAM || p->type == PN_PRIM_TRIANGLE)) {
+        pn_vec3 v1 = pn_add(p->p, p->a), v2 = pn_add(p->p, p->b);
+        double omega = pn_defect_float_triangle_solid_angle(x, p->p, v1, v2);
+        if (p->type == PN_PRIM_PARALLELOGRAM)
+            omega += pn_defect_float_triangle_solid_angle(x, v1, pn_add(v1, p->b), v2);
+        if (!(omega > 0.0)) return true;
+        res->pdf = 1.0 / omega;
+    }
+    return false;
+}
+#endif
 
 static inline void sample_light_solid_angle(const pn_integrator *it, sa_cache *cache, const pn_light_info *li,
                                             double pick, pn_vec3 x, pn_vec3 n, pn_vec2 u, pn_rng *extra,
@@ -141,6 +180,9 @@ static inline void sample_light_solid_angle(const pn_integrator *it, sa_cache *c
     const pn_sa_light *L = sa_for(cache, it, li, idx, x, &scratch);
     pn_sa_sample res;
     if (!pn_sa_light_sample(L, u, extra, &res) || !(res.pdf > 0.0)) return;
+#ifdef PN_TEST_DEFECTS
+    if (defect_sample(it, L, p, x, n, extra, &res)) return;
+#endif
     out->w = res.w;
     out->y = res.y;
     out->prim = idx;
@@ -194,7 +236,7 @@ static void sample_lanes_block(const pn_integrator *it, sa_cache *cache, int l, 
                                uint64_t select_key, const double *su, const double *sv, const double *pick,
                                const int *light_of, unsigned char *done, pn_segment_block *blk, pn_sample_counts *cnt) {
     const pn_light_info *li = &it->lights.info[l];
-    if (li->nprims != 1 || l >= SA_CACHE) return;
+    if (li->nprims != 1 || l >= SA_CACHE || PN_DEFECT_GENERAL()) return;
     pn_sa_light scratch;
     const pn_sa_light *L = sa_for(cache, it, li, li->first_prim, x, &scratch);
     if (!pn_sa_block_supported(L)) return;
@@ -354,6 +396,7 @@ PN_VECTOR_CLONES static void sample_sa_mis(const pn_integrator *it, pn_vec3 x, p
                 pn_sa_light scratch;
                 const pn_sa_light *L = sa_for(&cache, it, li, h.prim, x, &scratch);
                 double pl = light_pick_prob(ls, li, h.prim) * pn_sa_light_pdf(L, w);
+                if (PN_DEFECT(MIS_PDF_7PCT)) pl *= 1.07;
                 double wgt = mis_weight(it->s.mis_heuristic, pc, pl);
                 for (int c = 0; c < 3; ++c) f[c][j] += li->light->radiance[c] * e * wl.z * wgt / pc;
             }

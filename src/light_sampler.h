@@ -21,6 +21,7 @@
 #ifndef PN_LIGHT_SAMPLER_H
 #define PN_LIGHT_SAMPLER_H
 
+#include "defect.h"
 #include "sampling.h"
 #include "scene.h"
 #include "solid_angle.h"
@@ -76,11 +77,16 @@ typedef struct pn_light_point {
  * probability. `extra` is no longer drawn from (kept for the callers' signature). */
 static inline const pn_light_info *pn_lights_pick(const pn_lights *ls, pn_vec2 *u, pn_rng *extra, double *pick) {
     (void)extra;
-    return &ls->info[pn_distrib1d_sample(&ls->choose, u->x, pick, &u->x)];
+    const pn_light_info *li = &ls->info[pn_distrib1d_sample(&ls->choose, u->x, pick, &u->x)];
+    if (PN_DEFECT(LIGHT_PMF_UNIFORM)) *pick = 1.0 / ls->n;
+    return li;
 }
 
 /* Probability that the light pick (pn_lights_pick) chooses light l. */
-static inline double pn_lights_pick_pmf(const pn_lights *ls, int l) { return pn_distrib1d_pmf(&ls->choose, l); }
+static inline double pn_lights_pick_pmf(const pn_lights *ls, int l) {
+    if (PN_DEFECT(LIGHT_PMF_UNIFORM)) return 1.0 / ls->n;
+    return pn_distrib1d_pmf(&ls->choose, l);
+}
 
 /* A mesh light's triangle for the pattern point *u (u->x chooses by area and is remapped, as for
  * the light); returns its primitive index and sets *pmf (if not NULL). Other lights: their only
@@ -164,6 +170,7 @@ static inline void pn_light_sample_area(const pn_lights *ls, const pn_light_info
         break;
     }
     }
+    if (PN_DEFECT(FLIPPED_LIGHT_NORMAL) && p->type != PN_PRIM_SPHERE) out->n = pn_neg(out->n);
 }
 
 #endif

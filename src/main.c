@@ -40,6 +40,10 @@ int main(int argc, char **argv) {
     int rc = -1;
     if (strcmp(cmd, "render") == 0) {
         rc = pn_cmd_render(argc - 1, argv + 1, &err);
+#ifdef PN_TEST_DEFECTS
+    } else if (strcmp(cmd, "test-defects") == 0) {
+        rc = pn_cmd_test_defects(argc - 1, argv + 1, &err);
+#endif
     } else {
         size_t n = sizeof siblings / sizeof siblings[0];
         size_t i = 0;

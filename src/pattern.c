@@ -2,6 +2,7 @@
 
 #include <math.h>
 
+#include "defect.h"
 #include "lowdisc.h"
 #include "simd.h"
 #include "rng.h"
@@ -32,6 +33,17 @@ static inline double wrap01(double x) {
     return x < 1.0 ? x : PN_ONE_MINUS_EPSILON;
 }
 
+#ifdef PN_TEST_DEFECTS
+/* The planted off-by-one stratum (defect.h): sample k jittered in stratum k + 1 with its own
+ * jitter, the last one past the grid's top row clamped onto its edge. */
+static void off_by_one(const pn_pattern_gen *g, int k, double *x, double *y) {
+    pn_pattern_stratified_at((double)(k + 1), pn_rng_input(g->key, (uint64_t)k), g->nx, g->inv_nx, g->inv_ny, x, y);
+    if (*y >= 1.0) *y = PN_ONE_MINUS_EPSILON;
+}
+#else
+#define off_by_one(g, k, x, y) ((void)0)
+#endif
+
 pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
     switch (g->kind) {
     case PN_PATTERN_GRID: {
@@ -41,6 +53,7 @@ pn_vec2 pn_pattern_point(const pn_pattern_gen *g, int k) {
     case PN_PATTERN_STRATIFIED: {
         double x, y;
         pn_pattern_stratified_at((double)k, pn_rng_input(g->key, (uint64_t)k), g->nx, g->inv_nx, g->inv_ny, &x, &y);
+        if (PN_DEFECT(STRATUM_OFF_BY_ONE)) off_by_one(g, k, &x, &y);
         return pn_v2(x, y);
     }
     case PN_PATTERN_HALTON: return pn_halton_2d((uint64_t)k, (uint64_t)g->count, g->key);
@@ -70,6 +83,8 @@ PN_VECTOR_CLONES void pn_pattern_fill(const pn_pattern_gen *g, int k0, int n, do
         uint64_t z = pn_rng_input(g->key, (uint64_t)k0); /* counter k, one output per point */
         for (int j = 0; j < n; ++j, z += PN_RNG_GAMMA)
             pn_pattern_stratified_at((double)(k0 + j), z, nx, inv_nx, inv_ny, &ux[j], &uy[j]);
+        if (PN_DEFECT(STRATUM_OFF_BY_ONE))
+            for (int j = 0; j < n; ++j) off_by_one(g, k0 + j, &ux[j], &uy[j]);
         break;
     }
     default:

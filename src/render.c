@@ -12,6 +12,7 @@
 
 #include "bvh.h"
 #include "camera.h"
+#include "defect.h"
 #include "cli.h"
 #include "eye_rows.h"
 #include "intersect.h"
@@ -213,9 +214,10 @@ static inline void row_pixel(job *jb, uint64_t pixel, const double mean[3], cons
                              float *vo, tile_counts *tc) {
     (void)jb; /* read by the assert only */
     bool finite = true;
+    double vf = PN_DEFECT(VARIANCE_X2) ? 2.0 : PN_DEFECT(VARIANCE_HALF) ? 0.5 : 1.0;
     for (int c = 0; c < 3; ++c) {
         rgb[c] = (float)mean[c];
-        vo[c] = (float)var[c];
+        vo[c] = (float)(var[c] * vf);
         finite &= isfinite(rgb[c]) & isfinite(vo[c]); /* no branches: they are all finite */
     }
     if (!finite) note_bad_pixel(tc, (int64_t)pixel);
@@ -256,8 +258,9 @@ PN_VECTOR_CLONES static void render_row_spp1(job *jb, int i0, int i1, int j, flo
     row_keys(jb, p0, n, ph, shadow, select);
     bool jittered = s->pixel_sampling == PN_PIXEL_JITTERED;
     double px[TILE] = {0}, py[TILE] = {0}; /* set below; zeroed for the compiler, which cannot tell */
+    const double centre = PN_DEFECT(HALF_PIXEL_OFFSET) ? 0.0 : 0.5;
     for (int k = 0; k < n; ++k) {
-        px[k] = i0 + k + 0.5, py[k] = j + 0.5;
+        px[k] = i0 + k + centre, py[k] = j + centre;
         if (jittered) {
             pn_pattern_gen eg = jb->eye_pat;
             pn_pattern_rekey(&eg, stream_key(ph[k], 0, PN_STREAM_EYE), !s->fixed_pattern);
@@ -311,7 +314,8 @@ static void render_pixel(job *jb, int i, int j, float *rgb, float *vo, tile_coun
     pn_accum3_reset(&pooled);
     pn_accum3_reset(&replicas);
     for (int e = 0; e < s->spp; ++e) {
-        double px = i + 0.5, py = j + 0.5;
+        const double centre = PN_DEFECT(HALF_PIXEL_OFFSET) ? 0.0 : 0.5;
+        double px = i + centre, py = j + centre;
         if (jittered) {
             pn_vec2 u = pn_pattern_point(&eg, e);
             px = i + u.x, py = j + u.y;

@@ -1,5 +1,7 @@
 #include "shadow_block.h"
 
+#include "defect.h"
+
 #include <assert.h>
 #include <math.h>
 
@@ -43,6 +45,14 @@ static inline __attribute__((always_inline)) void planar_block(const pn_prim *p,
 
 PN_VECTOR_CLONES void pn_occluded_block(const pn_world *w, pn_vec3 x, int32_t self, const pn_segment_block *b,
                                         unsigned char *blocked) {
+#ifdef PN_TEST_DEFECTS
+    if (pn_defect_in_visibility()) {
+        for (int j = 0; j < b->n; ++j)
+            blocked[j] = b->g[j] != 0.0 &&
+                         pn_defect_segment_blocked(w, x, self, pn_v3(b->yx[j], b->yy[j], b->yz[j]), b->target[j]);
+        return;
+    }
+#endif
     if (pn_world_visibility(w) != PN_VIS_BRUTE_FORCE) {
         pn_world_occluded_segments(w, x, self, b->n, b->yx, b->yy, b->yz, b->target, b->g, blocked);
         return;
@@ -165,6 +175,13 @@ static inline pn_vec3 fan_point(const pn_fan *f, double s, double t) {
 
 PN_VECTOR_CLONES void pn_occlude_fan(const pn_world *w, pn_vec3 x, int32_t self, const pn_fan *fan, int n,
                                      const double *s, const double *t, double *g) {
+#ifdef PN_TEST_DEFECTS
+    if (pn_defect_in_visibility()) {
+        for (int j = 0; j < n; ++j)
+            if (g[j] != 0.0 && pn_defect_segment_blocked(w, x, self, fan_point(fan, s[j], t[j]), fan->target)) g[j] = 0.0;
+        return;
+    }
+#endif
     if (pn_world_visibility(w) != PN_VIS_BRUTE_FORCE) {
         /* The back-ends take end points: the same points the light sampler makes. */
         double yx[PN_BLOCK], yy[PN_BLOCK], yz[PN_BLOCK];
