@@ -380,11 +380,61 @@ def bench_heavy():
         top_down(0, 0, 4, 4), GREY, [ground(0, 0, 4, 4), occ], [soft_light()])
 
 
+def contact_fin():
+    # The ground is modelled facing down (edge order), so the camera and the light see its back:
+    # a renderer must light a receiver from whichever side the light is on.
+    g = parallelogram([-2, -2, 0], [0, 4, 0], [4, 0, 0], facing=[0, 0, -1], material="ground")
+    # A zero-thickness fin standing on the ground across the light's footprint (contact along
+    # its foot; shadow rays from beside it run almost in its plane) and a thin plate 1.5 cm
+    # above the ground (a contact shadow under a thin occluder).
+    fin = parallelogram([0.1371, -1.2, 0], [0, 2.4, 0], [0, 0, 1.2], facing=[1, 0, 0],
+                        material="occluder", **HIDE)
+    plate = parallelogram([-1.3129, -0.4863, 0.015], [0.6, 0, 0], [0, 0.6, 0], facing=[0, 0, 1],
+                          material="occluder", **HIDE)
+    return scene(
+        "Contact and thin occluders: a zero-thickness fin (height 1.2) standing on the ground "
+        "under the middle of a 1.2 x 1.2 light at height 2, and a thin plate 1.5 cm above the "
+        "ground; the ground is modelled facing down. Exposes shadow-ray offsets that leak light "
+        "at contacts or self-shadow a receiver seen from its back, and occluders missed by "
+        "grazing shadow rays.",
+        top_down(0, 0, 4, 4), GREY, [g, fin, plate],
+        [square_down([0, 0, 2], 1.2, 1.2, radiance=[20, 20, 20], **HIDE)])
+
+
+def many_lights():
+    # Eight lights of different size, height and power, chosen by power: two low over the
+    # ground (near field: the receivers under them see them at wide angles, where MIS's cosine
+    # half carries weight), one vertical panel standing near the ground's edge (receivers in
+    # front see it at grazing angles, the strip behind it sees its back), the rest small and high.
+    lights = [
+        square_down([-1.2, 1.1, 0.35], 0.5, 0.4, radiance=[3, 3, 3], **HIDE),
+        square_down([1.05, 1.2, 0.25], 0.3, 0.6, radiance=[2, 4, 2], **HIDE),
+        square_down([-0.9, -1.2, 1.8], 0.6, 0.6, radiance=[15, 12, 10], **HIDE),
+        square_down([0.7, -0.8, 2.4], 0.5, 0.6, radiance=[20, 20, 30], **HIDE),
+        square_down([0.1, 0.2, 1.5], 0.5, 0.5, radiance=[8, 8, 8], **HIDE),
+        square_down([-0.3, 1.6, 1.1], 0.6, 0.4, radiance=[4, 8, 12], **HIDE),
+        square_down([1.6, -1.7, 1.0], 0.6, 0.6, radiance=[8, 5, 3], **HIDE),
+        parallelogram([1.85, -1.0, 0.05], [0, 0, 0.6], [0, 2.0, 0], facing=[-1, 0, 0],
+                      radiance=[6, 6, 6], **HIDE),
+    ]
+    occ = parallelogram([-0.2629, -0.5863, 0.7], [0.5, 0.05, 0], [-0.05, 0.45, 0],
+                        facing=[0, 0, 1], material="occluder", **HIDE)
+    return scene(
+        "Eight lights of different size, height, colour and power chosen by power: two low "
+        "near-field lights, a one-sided vertical panel near the ground's edge (seen at grazing "
+        "angles from the front, its back turned to a strip of ground), five higher ones, one "
+        "occluder. Exposes a light-selection pmf that does not match the choice (in the light "
+        "sample and in MIS's weights) and a light emitting from its back.",
+        top_down(0, 0, 4, 4), GREY, [ground(0, 0, 4, 4), occ], lights,
+        render=dict(RENDER, light_selection="power"))
+
+
 SCENES = {
     "soft_shadow": soft_shadow, "disk_triangle": disk_triangle,
     "triangle_square": triangle_square, "sphere_horizon": sphere_horizon,
     "two_lights": two_lights, "large_light_near": large_light_near,
     "cornell_box": cornell_box, "blinds": blinds, "bench_heavy": bench_heavy,
+    "contact_fin": contact_fin, "many_lights": many_lights,
 }
 
 # ---- output: readable JSON, short containers on one line --------------------------------------

@@ -22,8 +22,8 @@ Writes OUT/killtable.json and OUT/killtable.md (a Markdown table ready for docs/
 Default OUT: BUILD/killtable. `--estimators auto` restricts validate to the estimators the
 defect can bias (faster; validate's per-gate alpha then splits the family-wise 1 % over fewer
 configurations, so the final table is made with `--estimators all`, the default).
-Exit status: 0 when every run completed (whatever it killed), 1 when a run failed to run, 2 bad
-usage.
+Exit status: 0 when every run completed (whatever it killed; with --require-kill E, and every
+defect whose effect is >= E and > 5 standard errors was killed), 1 otherwise, 2 bad usage.
 """
 import argparse
 import json
@@ -53,6 +53,8 @@ def parse(argv):
     p.add_argument("--jobs", type=int, help="validate --jobs")
     p.add_argument("--out")
     p.add_argument("--no-baseline", action="store_true", help="do not run the defect-free baseline")
+    p.add_argument("--require-kill", type=float, metavar="E",
+                   help="exit 1 when a defect whose effect is >= E (relative, and > 5 stderr) is not killed")
     a = p.parse_args(argv)
     a.out = os.path.abspath(a.out or os.path.join(a.build, "killtable"))
     a.bin = os.path.join(os.path.abspath(a.build), "test-hooks", "bin", "penumbra")
@@ -239,6 +241,12 @@ def main(argv):
             status = 1
         table["defects"].append(analyse(d, run, rep, base))
         write(os.path.join(a.out, "killtable.json"), json.dumps(table, indent=1) + "\n")
+    if a.require_kill is not None:
+        for r in table["defects"]:
+            e = r.get("effect")
+            if e and not r.get("killed") and abs(e["relative"]) >= a.require_kill and abs(e["relative"]) > 5 * e["stderr"]:
+                sys.stderr.write("killtable: %s: effect %s not killed\n" % (r["name"], pct(e["relative"])))
+                status = 1
     md = markdown(table)
     write(os.path.join(a.out, "killtable.json"), json.dumps(table, indent=1) + "\n")
     write(os.path.join(a.out, "killtable.md"), md)
