@@ -64,6 +64,7 @@ const char *pn_defect_what(pn_defect d);   /* one line: what is wrong */
 const char *pn_defect_models(pn_defect d); /* the real-world bug it models */
 const char *pn_defect_where(pn_defect d);  /* source file and function where it is planted */
 const char *pn_defect_estimators(pn_defect d); /* comma list of the estimators it can bias */
+const char *pn_defect_scenes(pn_defect d);     /* comma list of the canonical scenes expected to expose it */
 
 /* Whether the active defect lives in a scalar kernel that the fast paths would skip. */
 bool pn_defect_needs_general_path(void);

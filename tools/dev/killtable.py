@@ -20,8 +20,9 @@ and reads each run's report.json (docs/report-schema.json):
   where it is largest in |bias| is the one reported.
 Writes OUT/killtable.json and OUT/killtable.md (a Markdown table ready for docs/validate.md).
 Default OUT: BUILD/killtable. `--estimators auto` restricts validate to the estimators the
-defect can bias (faster; validate's per-gate alpha then splits the family-wise 1 % over fewer
-configurations, so the final table is made with `--estimators all`, the default).
+defect can bias and `--scenes auto` to the scenes its table entry names (faster; validate's
+per-gate alpha then splits the family-wise 1 % over fewer configurations, so the final table is
+made with `--estimators all` over validate's default scenes, the defaults).
 Exit status: 0 when every run completed (whatever it killed; with --require-kill E, and every
 defect whose effect is >= E and > 5 standard errors was killed), 1 otherwise, 2 bad usage.
 """
@@ -46,7 +47,8 @@ def parse(argv):
     p = argparse.ArgumentParser(prog="killtable.py", allow_abbrev=False)
     p.add_argument("--build", default=os.path.join(SOURCE, "build"))
     p.add_argument("--defects", help="comma list (default: every defect of `penumbra test-defects`)")
-    p.add_argument("--scenes", help="comma list of canonical scenes (default: validate's default list)")
+    p.add_argument("--scenes", help="comma list of canonical scenes (default: validate's default list), or "
+                   "auto: each defect on the scenes its table entry names")
     p.add_argument("--budget", default="quick", choices=("quick", "full"))
     p.add_argument("--estimators", default="all", help="all (default), auto (the defect's), or a comma list")
     p.add_argument("--patterns", help="comma list passed to validate --patterns")
@@ -70,9 +72,9 @@ def defect_list(bin_path):
     return json.loads(p.stdout)
 
 
-def run_validate(a, name, estimators):
+def run_validate(a, name, estimators, scenes):
     out = os.path.join(a.out, "runs", name)
-    cmd = [a.bin, "validate"] + (a.scenes.split(",") if a.scenes else []) + [
+    cmd = [a.bin, "validate"] + (scenes.split(",") if scenes else []) + [
         "--budget", a.budget, "--out", out, "--cache", os.path.join(a.out, "cache"), "--skip", SKIP, "--quiet"]
     if estimators:
         cmd += ["--estimators", estimators]
@@ -186,7 +188,9 @@ def markdown(table):
     n = sum(1 for r in table["defects"] if r.get("killed"))
     lines.append("")
     lines.append("%d of %d defects killed; budget %s, scenes: %s; baseline: %s." % (
-        n, len(table["defects"]), table["budget"], table["scenes"] or "validate's default list",
+        n, len(table["defects"]), table["budget"],
+        {None: "validate's default list", "auto": "each defect's own (its table entry)"}.get(
+            table["scenes"], table["scenes"]),
         table["baseline_note"]))
     lines.append("Command: `%s` (commit %s)." % (table["command"], table["commit"]))
     return "\n".join(lines) + "\n"
@@ -219,9 +223,21 @@ def main(argv):
     table = {"format": "penumbra-killtable/1", "command": " ".join(["tools/dev/killtable.py"] + argv),
              "commit": git_commit(), "budget": a.budget, "scenes": a.scenes, "estimators": a.estimators,
              "baseline": None, "defects": []}
+    chosen = [d for d in known if d["name"] in wanted]
+
+    def union(key):
+        return ",".join(sorted({x for d in chosen for x in d[key].split(",") if x}))
+
+    def scenes_of(d):
+        return d["scenes"] if a.scenes == "auto" else a.scenes
+
+    def estimators_of(d):
+        return {"all": None, "auto": d["estimators"]}.get(a.estimators, a.estimators)
     base = None
     if not a.no_baseline:
-        run, base = run_validate(a, "none", None if a.estimators in ("all", "auto") else a.estimators)
+        # Over every scene and estimator a defect run below uses.
+        est = {"all": None, "auto": union("estimators")}.get(a.estimators, a.estimators)
+        run, base = run_validate(a, "none", est, union("scenes") if a.scenes == "auto" else a.scenes)
         fails = [] if base is None else ["%s/%s" % (s, c["id"]) for s, c in configs(base) if c["status"] != "pass"]
         table["baseline"] = dict(run, failing=fails)
         table["baseline_note"] = ("every configuration passed" if base is not None and not fails else
@@ -232,11 +248,8 @@ def main(argv):
     else:
         table["baseline_note"] = "not run (every failure counts as a kill)"
     status = 0
-    for d in known:
-        if d["name"] not in wanted:
-            continue
-        est = {"all": None, "auto": d["estimators"]}.get(a.estimators, a.estimators)
-        run, rep = run_validate(a, d["name"], est)
+    for d in chosen:
+        run, rep = run_validate(a, d["name"], estimators_of(d), scenes_of(d))
         if rep is None:
             status = 1
         table["defects"].append(analyse(d, run, rep, base))
