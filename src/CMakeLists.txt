@@ -2,21 +2,23 @@
 # module is a .c with its public .h, so new modules only need to be dropped in here.
 file(GLOB PN_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 list(REMOVE_ITEM PN_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.c)
-add_library(penumbra_core STATIC ${PN_CORE_SOURCES})
-target_include_directories(penumbra_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# OpenEXRCore is the C API; the pkg-config module also names the C++ libraries, which the
-# core does not use, so link only the C library.
-target_include_directories(penumbra_core PUBLIC ${OPENEXR_INCLUDE_DIRS})
-target_link_libraries(penumbra_core PUBLIC PkgConfig::JANSSON PkgConfig::PNG OpenEXRCore-3_1
-                      Threads::Threads m)
+# One function for the release core and the test-hooks core (below): the same sources and
+# libraries.
+function(pn_add_core name)
+  add_library(${name} STATIC ${PN_CORE_SOURCES})
+  # OpenEXRCore is the C API; the pkg-config module also names the C++ libraries, which the
+  # core does not use, so link only the C library.
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${OPENEXR_INCLUDE_DIRS})
+  target_link_libraries(${name} PUBLIC PkgConfig::JANSSON PkgConfig::PNG OpenEXRCore-3_1 Threads::Threads m)
+  if(embree_FOUND)
+    target_compile_definitions(${name} PRIVATE PN_HAVE_EMBREE=1)
+    target_link_libraries(${name} PUBLIC embree)
+  endif()
+endfunction()
+pn_add_core(penumbra_core)
 # sa_block.c's loops take square roots, which GCC vectorises only without errno handling (the
 # results are the same IEEE square roots; nothing in penumbra reads errno after libm calls).
 set_source_files_properties(sa_block.c PROPERTIES COMPILE_OPTIONS -fno-math-errno)
-
-if(embree_FOUND)
-  target_compile_definitions(penumbra_core PRIVATE PN_HAVE_EMBREE=1)
-  target_link_libraries(penumbra_core PUBLIC embree)
-endif()
 
 add_executable(penumbra main.c)
 target_link_libraries(penumbra PRIVATE penumbra_core)
@@ -28,18 +30,11 @@ set_target_properties(penumbra PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINAR
 # plant a defect; the release core and CLI above contain no defect code.
 option(PN_TEST_HOOKS "Also build the test-hooks CLI build/test-hooks/bin/penumbra (planted defects)" ON)
 if(PN_TEST_HOOKS)
-  add_library(penumbra_core_test_hooks STATIC ${PN_CORE_SOURCES})
-  target_include_directories(penumbra_core_test_hooks PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${OPENEXR_INCLUDE_DIRS})
-  target_link_libraries(penumbra_core_test_hooks PUBLIC PkgConfig::JANSSON PkgConfig::PNG OpenEXRCore-3_1
-                        Threads::Threads m)
+  pn_add_core(penumbra_core_test_hooks)
   target_compile_definitions(penumbra_core_test_hooks PUBLIC PN_TEST_DEFECTS=1)
   # What other directories add to penumbra_core (the generated Sobol table, tools/gen_sobol).
   target_include_directories(penumbra_core_test_hooks PRIVATE $<TARGET_PROPERTY:penumbra_core,INCLUDE_DIRECTORIES>)
   add_dependencies(penumbra_core_test_hooks penumbra_core)
-  if(embree_FOUND)
-    target_compile_definitions(penumbra_core_test_hooks PRIVATE PN_HAVE_EMBREE=1)
-    target_link_libraries(penumbra_core_test_hooks PUBLIC embree)
-  endif()
   set(PN_TH_BIN ${CMAKE_BINARY_DIR}/test-hooks/bin)
   add_executable(penumbra_test_hooks main.c)
   target_link_libraries(penumbra_test_hooks PRIVATE penumbra_core_test_hooks)

@@ -130,9 +130,8 @@ typedef struct sa_light_sample {
 
 #ifdef PN_TEST_DEFECTS
 /* The planted solid-angle defects (defect.h) on one drawn sample; true: the sample is dropped. */
-static bool defect_sample(const pn_integrator *it, const pn_sa_light *L, const pn_prim *p, pn_vec3 x, pn_vec3 n,
-                          pn_rng *extra, pn_sa_sample *res) {
-    (void)it;
+static bool defect_sample(const pn_sa_light *L, const pn_prim *p, pn_vec3 x, pn_vec3 n, pn_rng *extra,
+                          pn_sa_sample *res) {
     bool solid = L->branch == PN_SA_SOLID && !res->used_fallback;
     if (PN_DEFECT(SA_HORIZON_RESAMPLE))
         for (int k = 0; k < 16 && solid && !(pn_dot(n, res->w) > 0.0); ++k) {
@@ -181,7 +180,7 @@ static inline void sample_light_solid_angle(const pn_integrator *it, sa_cache *c
     pn_sa_sample res;
     if (!pn_sa_light_sample(L, u, extra, &res) || !(res.pdf > 0.0)) return;
 #ifdef PN_TEST_DEFECTS
-    if (defect_sample(it, L, p, x, n, extra, &res)) return;
+    if (defect_sample(L, p, x, n, extra, &res)) return;
 #endif
     out->w = res.w;
     out->y = res.y;

@@ -4,7 +4,7 @@ defect of the test-hooks build (src/defect.h) and writes the kill table.
 
     /usr/bin/python3 tools/dev/killtable.py [--build BUILD] [--defects a,b] [--scenes s1,s2]
         [--budget quick|full] [--estimators auto|all|LIST] [--patterns LIST] [--jobs N]
-        [--out DIR] [--no-baseline]
+        [--out DIR] [--no-baseline] [--reanalyse] [--require-kill E]
 
 For the baseline (no defect) and then each defect it runs
 BUILD/test-hooks/bin/penumbra validate [SCENES] --budget B --cache OUT/cache --skip
@@ -15,9 +15,11 @@ and reads each run's report.json (docs/report-schema.json):
 - by which gate(s) and configuration(s);
 - CPU seconds of the cheapest killing configuration (its renders, every stage: the report's
   per-render CPU x renders, the first stage scaled by its share of the rays), and of the run;
-- effect size: per scene, the relative bias +- standard error of the most precise configuration
-  (smallest standard error, independent pixels) of the estimators the defect can bias; the scene
-  where it is largest in |bias| is the one reported.
+- effect size: the relative bias +- standard error of the whole image where the defect matters
+  most: over every scene and configuration (independent pixels) of the estimators it can bias,
+  the largest |bias| resolved at 5 standard errors (else the configuration of largest |z|,
+  marked not resolved);
+- the smallest |bias| of a killing configuration (how small a bias of this defect was caught).
 Writes OUT/killtable.json and OUT/killtable.md (a Markdown table ready for docs/validate.md).
 Default OUT: BUILD/killtable. `--estimators auto` restricts validate to the estimators the
 defect can bias and `--scenes auto` to the scenes its table entry names (faster; validate's
@@ -55,6 +57,8 @@ def parse(argv):
     p.add_argument("--jobs", type=int, help="validate --jobs")
     p.add_argument("--out")
     p.add_argument("--no-baseline", action="store_true", help="do not run the defect-free baseline")
+    p.add_argument("--reanalyse", action="store_true",
+                   help="run nothing: rebuild the table from the reports already in OUT/runs")
     p.add_argument("--require-kill", type=float, metavar="E",
                    help="exit 1 when a defect whose effect is >= E (relative, and > 5 stderr) is not killed")
     a = p.parse_args(argv)
@@ -74,6 +78,8 @@ def defect_list(bin_path):
 
 def run_validate(a, name, estimators, scenes):
     out = os.path.join(a.out, "runs", name)
+    if a.reanalyse:
+        return load_run(a, name, out)
     cmd = [a.bin, "validate"] + (scenes.split(",") if scenes else []) + [
         "--budget", a.budget, "--out", out, "--cache", os.path.join(a.out, "cache"), "--skip", SKIP, "--quiet"]
     if estimators:
@@ -103,6 +109,25 @@ def run_validate(a, name, estimators, scenes):
             "report": os.path.relpath(rep_path, a.out)}, rep
 
 
+def load_run(a, name, out):
+    """--reanalyse: the report and run record of an earlier run (killtable.json's, if any)."""
+    rep_path = os.path.join(out, "report.json")
+    if not os.path.isfile(rep_path):
+        return {"command": None, "exit": None, "error": "no report from an earlier run"}, None
+    with open(rep_path) as f:
+        rep = json.load(f)
+    run = {"command": None, "exit": rep.get("exit_status"), "wall_seconds": rep.get("wall_seconds"),
+           "cpu_seconds": rep.get("cpu_seconds"), "report": os.path.relpath(rep_path, a.out)}
+    try:
+        with open(os.path.join(a.out, "killtable.json")) as f:
+            old = json.load(f)
+        prev = old["baseline"] if name == "none" else next(r["run"] for r in old["defects"] if r["name"] == name)
+        run.update({k: prev[k] for k in ("command", "exit", "wall_seconds") if k in prev})
+    except (OSError, ValueError, KeyError, StopIteration, TypeError):
+        pass
+    return run, rep
+
+
 def config_cpu(c):
     """CPU seconds of all renders of a configuration: the report gives the mean per render of the
     gated stage; an earlier stage (two-stage patterns) is scaled by its rays."""
@@ -123,19 +148,24 @@ def configs(rep):
 
 
 def effect(rep, estimators):
-    """The defect's bias on the scene where it is largest (see the module comment)."""
-    best = None
-    for scene in sorted({s for s, _ in configs(rep)}):
-        cands = [c for s, c in configs(rep) if s == scene and not c.get("fixed_pattern")
-                 and c["estimator"] in estimators and (c.get("bias") or {}).get("stderr") is not None
-                 and (c.get("bias") or {}).get("relative") is not None]
-        if not cands:
+    """The defect's bias where it matters most: over every scene and configuration (independent
+    pixels) of the estimators it can bias, the largest |bias| among those resolved at 5 standard
+    errors; when none is, the configuration of largest |z| (resolved: false)."""
+    cands = []
+    for scene, c in configs(rep):
+        b = c.get("bias") or {}
+        if c.get("fixed_pattern") or c["estimator"] not in estimators or b.get("stderr") is None \
+                or b.get("relative") is None:
             continue
-        c = min(cands, key=lambda c: c["bias"]["stderr"])
-        e = {"scene": scene, "config": c["id"], "relative": c["bias"]["relative"], "stderr": c["bias"]["stderr"]}
-        if best is None or abs(e["relative"]) > abs(best["relative"]):
-            best = e
-    return best
+        z = abs(b["relative"]) / b["stderr"] if b["stderr"] > 0 else (float("inf") if b["relative"] else 0.0)
+        cands.append({"scene": scene, "config": c["id"], "relative": b["relative"], "stderr": b["stderr"], "z": z})
+    if not cands:
+        return None
+    resolved = [e for e in cands if e["z"] >= 5]
+    e = max(resolved, key=lambda e: abs(e["relative"])) if resolved else max(cands, key=lambda e: e["z"])
+    e = dict(e, resolved=bool(resolved))
+    e["z"] = e["z"] if e["z"] != float("inf") else None
+    return e
 
 
 def analyse(defect, run, rep, base):
@@ -157,6 +187,8 @@ def analyse(defect, run, rep, base):
     row["killed"] = bool(kills)
     timed = [k for k in kills if k["cpu_seconds"] is not None]
     row["cheapest_kill"] = min(timed, key=lambda k: k["cpu_seconds"]) if timed else None
+    biased = [k for k in kills if k["bias"] is not None]
+    row["smallest_killed_bias"] = min(biased, key=lambda k: abs(k["bias"])) if biased else None
     row["effect"] = effect(rep, set(defect["estimators"].split(",")))
     return row
 
@@ -166,14 +198,17 @@ def pct(v):
 
 
 def markdown(table):
-    lines = ["| defect | models | effect: bias +- stderr (scene, config) | killed | by (gate: configurations) | CPU-s to kill (cheapest) | run CPU-s |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| defect | models | effect: bias +- stderr (scene, config) | killed | by (gate: configurations) | smallest killed bias | CPU-s to kill (cheapest) | run CPU-s |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in table["defects"]:
         e = r.get("effect")
-        eff = "-" if not e else "%s +- %.2f %% (%s, %s)" % (pct(e["relative"]), 100 * e["stderr"], e["scene"], e["config"])
+        eff = "-" if not e else "%s +- %.2f %% (%s, %s)%s" % (
+            pct(e["relative"]), 100 * e["stderr"], e["scene"], e["config"], "" if e["resolved"] else ", not resolved")
         if r.get("killed") is None:
-            lines.append("| `%s` | %s | run failed: %s | - | - | - | - |" % (r["name"], r["models"], r["run"].get("error")))
+            lines.append("| `%s` | %s | run failed: %s | - | - | - | - | - |" % (r["name"], r["models"], r["run"].get("error")))
             continue
+        sk = r.get("smallest_killed_bias")
+        sks = "-" if not sk else "%s (%s/%s)" % (pct(sk["bias"]), sk["scene"], sk["config"])
         by = {}
         for k in r["kills"]:
             for g in k["gates"]:
@@ -181,9 +216,9 @@ def markdown(table):
         bys = "; ".join("%s: %s" % (g, ", ".join(v[:3]) + (" +%d" % (len(v) - 3) if len(v) > 3 else ""))
                         for g, v in sorted(by.items())) or "-"
         ck = r.get("cheapest_kill")
-        lines.append("| `%s` | %s | %s | %s | %s | %s | %s |" % (
-            r["name"], r["models"], eff, "**yes**" if r["killed"] else "no", bys,
-            "%.2f (%s/%s)" % (ck["cpu_seconds"], ck["scene"], ck["config"]) if ck else "-",
+        lines.append("| `%s` | %s | %s | %s | %s | %s | %s | %s |" % (
+            r["name"], r["models"], eff, "**yes**" if r["killed"] else "no", bys, sks,
+            "%.2g (%s/%s)" % (ck["cpu_seconds"], ck["scene"], ck["config"]) if ck else "-",
             "%.1f" % r["run"]["cpu_seconds"] if r["run"].get("cpu_seconds") is not None else "-"))
     n = sum(1 for r in table["defects"] if r.get("killed"))
     lines.append("")
@@ -220,7 +255,8 @@ def main(argv):
         if w not in names:
             die("--defects: unknown defect '%s' (one of %s)" % (w, ", ".join(names)))
     os.makedirs(a.out, exist_ok=True)
-    table = {"format": "penumbra-killtable/1", "command": " ".join(["tools/dev/killtable.py"] + argv),
+    command = " ".join(["tools/dev/killtable.py"] + [x for x in argv if x != "--reanalyse"])
+    table = {"format": "penumbra-killtable/1", "command": command,
              "commit": git_commit(), "budget": a.budget, "scenes": a.scenes, "estimators": a.estimators,
              "baseline": None, "defects": []}
     chosen = [d for d in known if d["name"] in wanted]
@@ -233,6 +269,12 @@ def main(argv):
 
     def estimators_of(d):
         return {"all": None, "auto": d["estimators"]}.get(a.estimators, a.estimators)
+    if a.reanalyse:
+        try:
+            with open(os.path.join(a.out, "killtable.json")) as f:
+                table["commit"] = json.load(f)["commit"]   # the runs' commit, not this one
+        except (OSError, ValueError, KeyError):
+            pass
     base = None
     if not a.no_baseline:
         # Over every scene and estimator a defect run below uses.
