@@ -23,7 +23,7 @@ static const char usage[] =
     "options (each overrides the scene's \"render\" block):\n"
     "  --spp N               eye rays per pixel\n"
     "  --shadow-rays M       shadow rays (light samples) per eye ray\n"
-    "  --light-sampling S    area | solid-angle | hemisphere | cosine | mis\n"
+    "  --light-sampling S    area | solid-angle | hemisphere | cosine | mis | projected-solid-angle\n"
     "  --pattern P           independent | grid | stratified | halton | sobol\n"
     "  --fixed-pattern       the same pattern in every pixel (default: randomised per pixel)\n"
     "  --random-pattern      randomise per pixel (overrides the scene's fixed_pattern)\n"
@@ -107,7 +107,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_SHADOW: rc = pn_cli_int("--shadow-rays", v, 1, PN_MAX_SAMPLES, &a->shadow_rays, err); break;
         case OPT_LS: {
             pn_light_sampling x;
-            rc = pn_light_sampling_parse(v, &x) ? bad_choice(err, "--light-sampling", v, "area|solid-angle|hemisphere|cosine|mis") : (a->light_sampling = (int)x, 0);
+            rc = pn_light_sampling_parse(v, &x) ? bad_choice(err, "--light-sampling", v, "area|solid-angle|hemisphere|cosine|mis|projected-solid-angle") : (a->light_sampling = (int)x, 0);
             break;
         }
         case OPT_PATTERN: {

@@ -99,6 +99,7 @@ void pn_integrator_sample(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t
     case PN_LS_COSINE: cnt->rays += sample_directional(it, x, n, self, pattern, scale, acc); break;
     case PN_LS_SOLID_ANGLE:
     case PN_LS_MIS: pn_integrator_sample_sa_mis(it, x, n, self, pattern, select_key, scale, acc, cnt); break;
+    case PN_LS_PROJECTED_SOLID_ANGLE: pn_integrator_sample_psa(it, x, n, self, pattern, select_key, scale, acc, cnt); break;
     default: cnt->rays += pn_integrator_sample_area(it, x, n, self, pattern, select_key, scale, acc); break;
     }
 }

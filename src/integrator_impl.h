@@ -20,6 +20,10 @@ uint64_t pn_integrator_sample_area_points(const pn_integrator *it, int m, const 
 void pn_integrator_sample_sa_mis(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
                                  const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
                                  pn_accum3 *acc, pn_sample_counts *cnt);
+/* The projected-solid-angle estimator (integrator_psa.c). Adds its rays and fallbacks to *cnt. */
+void pn_integrator_sample_psa(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self,
+                              const pn_pattern_gen *pattern, uint64_t select_key, const double scale[3],
+                              pn_accum3 *acc, pn_sample_counts *cnt);
 /* Whether the solid-angle estimator sends the shading point x to the area kernel: every
  * primitive of every light has a Jacobian spread bound (solid_angle.h) <= it->sa_switch_ratio > 1
  * (spheres never). Reads only (x, lights), so it is deterministic per shading point. */

@@ -21,7 +21,7 @@
 /* ---- names used in JSON and on the command line ------------------------------------------ */
 
 static const char *const light_sampling_names[PN_LS_COUNT] = {"area", "solid-angle", "hemisphere",
-                                                              "cosine", "mis"};
+                                                              "cosine", "mis", "projected-solid-angle"};
 static const char *const pattern_names[PN_PATTERN_COUNT] = {"independent", "grid", "stratified",
                                                             "halton", "sobol"};
 static const char *const pixel_sampling_names[PN_PIXEL_COUNT] = {"center", "jittered"};

@@ -85,6 +85,7 @@ typedef enum pn_light_sampling {
     PN_LS_HEMISPHERE,
     PN_LS_COSINE,
     PN_LS_MIS,
+    PN_LS_PROJECTED_SOLID_ANGLE,
     PN_LS_COUNT
 } pn_light_sampling;
 
