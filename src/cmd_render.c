@@ -33,6 +33,9 @@ static const char usage[] =
     "  --solid-angle-switch R  solid-angle estimator: shading points where every light's\n"
     "                        area/solid-angle density ratio spread is <= R (>= 1) are sampled by\n"
     "                        area (cheaper, same expectation); 1 = pure solid-angle (default 1000)\n"
+    "  --psa-switch R        projected-solid-angle estimator: shading points where the receiver's\n"
+    "                        cosine varies by <= R (>= 1) over every light are sampled as by\n"
+    "                        solid-angle (cheaper, same expectation); 1 = pure (default 1)\n"
     "  --seed K              random seed (non-negative integer)\n"
     "  --resolution WxH      override the film size\n"
     "  --disk-warp W         polar | concentric | rejection | naive (naive is WRONG: planted bias)\n"
@@ -52,7 +55,7 @@ static const char usage[] =
 enum {
     OPT_SPP = 256, OPT_SHADOW, OPT_LS, OPT_PATTERN, OPT_FIXED, OPT_RANDOM, OPT_PIXEL, OPT_SEL, OPT_MIS,
     OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES, OPT_VIS,
-    OPT_MAXMEM, OPT_PARTIAL, OPT_SASWITCH
+    OPT_MAXMEM, OPT_PARTIAL, OPT_SASWITCH, OPT_PSASWITCH
 };
 
 static const struct option long_opts[] = {
@@ -69,6 +72,7 @@ static const struct option long_opts[] = {
     {"visibility", required_argument, 0, OPT_VIS}, {"max-memory", required_argument, 0, OPT_MAXMEM},
     {"partial-on-interrupt", no_argument, 0, OPT_PARTIAL}, {"help", no_argument, 0, 'h'},
     {"solid-angle-switch", required_argument, 0, OPT_SASWITCH},
+    {"psa-switch", required_argument, 0, OPT_PSASWITCH},
     {0, 0, 0, 0}};
 
 /* What the user asked for on the command line; -1 / NULL = not given (scene default). */
@@ -80,6 +84,7 @@ typedef struct render_args {
     uint64_t seed, max_memory; /* max_memory 0: no limit */
     double exposure;
     double sa_switch; /* --solid-angle-switch (default PN_SA_SWITCH_DEFAULT) */
+    double psa_switch; /* --psa-switch (default PN_PSA_SWITCH_DEFAULT) */
     pn_disk_warp disk_warp;
     pn_triangle_warp tri_warp;
     pn_visibility visibility;
@@ -94,6 +99,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
     a->spp = a->shadow_rays = a->threads = a->width = -1;
     a->light_sampling = a->pattern = a->pixel_sampling = a->light_selection = a->mis_heuristic = a->fixed = -1;
     a->sa_switch = PN_SA_SWITCH_DEFAULT;
+    a->psa_switch = PN_PSA_SWITCH_DEFAULT;
     if (pn_cli_check_long_options("render", argc, argv, long_opts, err)) return -1;
     optind = 1;
     opterr = 0;
@@ -145,6 +151,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_MAXMEM: rc = pn_cli_size("--max-memory", v, &a->max_memory, err); a->max_memory_given = true; break;
         case OPT_PARTIAL: a->partial = true; break;
         case OPT_SASWITCH: rc = pn_cli_double("--solid-angle-switch", v, 1.0, 1e12, &a->sa_switch, err); break;
+        case OPT_PSASWITCH: rc = pn_cli_double("--psa-switch", v, 1.0, 1e12, &a->psa_switch, err); break;
         case OPT_VIS: rc = pn_visibility_parse(v, &a->visibility) ? bad_choice(err, "--visibility", v, "auto|brute-force|bvh|embree") : 0; break;
         case 'h': fputs(usage, stdout); exit(0);
         case ':': return pn_error_set(err, PN_EXIT_BAD_INPUT, "option %s needs a value", argv[optind - 1]);
@@ -205,6 +212,7 @@ static json_t *options_json(const pn_scene *sc, const render_args *a) {
                      pn_disk_warp_name(a->disk_warp), "triangle_warp", pn_triangle_warp_name(a->tri_warp),
                      "width", sc->film.width, "height", sc->film.height);
     json_object_set_new(o, "solid_angle_switch", json_real(a->sa_switch));
+    json_object_set_new(o, "psa_switch", json_real(a->psa_switch));
     return o;
 }
 
@@ -400,6 +408,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     if (pn_world_build_ex(&sc, a.visibility, &world, err)) goto done;
     if (pn_integrator_init(&it, &sc, world, &sc.render, a.disk_warp, a.tri_warp, err)) goto done;
     it.sa_switch_ratio = a.sa_switch;
+    it.psa_switch_ratio = a.psa_switch;
     it_ok = true;
     if (a.partial) install_partial_handler();
     else pn_atomic_install_signal_cleanup();

@@ -46,6 +46,7 @@ int pn_integrator_init(pn_integrator *it, const pn_scene *scene, const pn_world 
     it->world = world;
     it->s = *s;
     it->sa_switch_ratio = PN_SA_SWITCH_DEFAULT;
+    it->psa_switch_ratio = PN_PSA_SWITCH_DEFAULT;
     it->fast_float = true;
     if (pn_planted_bias_parse(getenv("PENUMBRA_PLANT_BIAS"), &it->bias, err)) return -1;
     return pn_lights_init(&it->lights, scene, world, s->light_selection, dw, tw, err);

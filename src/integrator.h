@@ -48,6 +48,11 @@ typedef struct pn_integrator {
      * (integrator_sa.c, docs/sampling.md s.3); 1 = pure solid-angle sampling. Set to
      * PN_SA_SWITCH_DEFAULT by pn_integrator_init; `render --solid-angle-switch R` overrides it. */
     double sa_switch_ratio;
+    /* Projected-solid-angle estimator: a shading point where the receiver's cosine varies by at
+     * most this factor over the (clipped) vertices of every light is sampled as the solid-angle
+     * estimator samples it (integrator_psa.c, docs/sampling.md s.6); 1 = pure projected-solid-angle
+     * sampling. PN_PSA_SWITCH_DEFAULT; `render --psa-switch R` overrides it. */
+    double psa_switch_ratio;
     /* Area sampling of one parallelogram light (integrator_area.c's fast case): stratified and
      * independent points and their weights in single precision where that is safe (true, set
      * by pn_integrator_init); false keeps double precision throughout (the tests compare the
@@ -55,6 +60,8 @@ typedef struct pn_integrator {
     bool fast_float;
 } pn_integrator;
 
+/* The default of psa_switch_ratio (docs/sampling.md s.6). */
+#define PN_PSA_SWITCH_DEFAULT 1.0
 /* The default of sa_switch_ratio, chosen by measurement (docs/sampling.md s.3). */
 #define PN_SA_SWITCH_DEFAULT 1000.0
 

@@ -32,6 +32,51 @@ static bool prim_dark(const pn_prim *p, bool two_sided, pn_vec3 x) {
     return h == 0.0 || (h < 0.0 && !two_sided);
 }
 
+/* The spread max / min of the receiver's cosine over a polygon's vertices (infinity when one is
+ * on or below the horizon: the horizon cuts the light). */
+static double poly_cos_spread(const pn_vec3 *v, int nv, pn_vec3 x, pn_vec3 n) {
+    double lo = INFINITY, hi = 0.0;
+    for (int i = 0; i < nv; ++i) {
+        pn_vec3 d = pn_sub(v[i], x);
+        double c = pn_dot(n, d) / pn_length(d);
+        lo = c < lo ? c : lo, hi = c > hi ? c : hi;
+    }
+    return lo > 0.0 ? hi / lo : INFINITY;
+}
+
+/* The same bounded over a ball (c, rho) holding a mesh light's vertices. */
+static double ball_cos_spread(pn_vec3 c, double rho, pn_vec3 x, pn_vec3 n) {
+    pn_vec3 d = pn_sub(c, x);
+    double h = pn_dot(n, d), l = pn_length(d);
+    if (!(h - rho > 0.0) || !(l - rho > 0.0)) return INFINITY;
+    double hi = (h + rho) / (l - rho);
+    return (hi < 1.0 ? hi : 1.0) / ((h - rho) / (l + rho));
+}
+
+/* Whether projected-solid-angle sampling is kept at (x, n): some light that is not dark from x
+ * and is sampled by it (parallelograms, triangles, meshes) has a cosine spread > R (docs/sampling.md
+ * s.6). Reads only (x, n, lights): deterministic per shading point. */
+static bool psa_pays(const pn_integrator *it, pn_vec3 x, pn_vec3 n) {
+    double R = it->psa_switch_ratio;
+    if (!(R > 1.0)) return true;
+    const pn_prim *prims = pn_world_prims(it->world);
+    for (int l = 0; l < it->lights.n; ++l) {
+        const pn_light_info *li = &it->lights.info[l];
+        if (li->sa_flat) {
+            if (ball_cos_spread(li->sa_bound.c, li->sa_bound.rho, x, n) > R) return true;
+            continue;
+        }
+        for (int32_t q = 0; q < li->nprims; ++q) {
+            const pn_prim *p = &prims[li->first_prim + q];
+            if (prim_dark(p, li->light->two_sided, x)) continue;
+            pn_vec3 v[4] = {p->p, pn_add(p->p, p->a), pn_add(p->p, p->b), pn_add(pn_add(p->p, p->a), p->b)};
+            if (p->type == PN_PRIM_TRIANGLE && poly_cos_spread(v, 3, x, n) > R) return true;
+            if (p->type == PN_PRIM_PARALLELOGRAM && poly_cos_spread(v, 4, x, n) > R) return true;
+        }
+    }
+    return false;
+}
+
 /* The projected solid angle of a mesh triangle above x's horizon (the choice's weight). */
 static double tri_weight(const pn_prim *p, pn_vec3 x, pn_vec3 n) {
     pn_vec3 v[3] = {p->p, pn_add(p->p, p->a), pn_add(p->p, p->b)};
@@ -56,6 +101,14 @@ static int cdf_find(const double *cdf, int n, double t) {
 
 void pn_integrator_sample_psa(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t self, const pn_pattern_gen *pattern,
                               uint64_t select_key, const double scale[3], pn_accum3 *acc, pn_sample_counts *cnt) {
+    if (!psa_pays(it, x, n)) {
+        /* Cost-aware switch: where the receiver's cosine varies by at most psa_switch_ratio over
+         * every light, projected-solid-angle sampling removes little variance and costs several
+         * times a solid-angle sample: the point is sampled as the solid-angle estimator samples
+         * it (including its own switch to the area kernel). One exact density per point. */
+        pn_integrator_sample_sa_mis(it, x, n, self, pattern, select_key, scale, acc, cnt);
+        return;
+    }
     const pn_lights *ls = &it->lights;
     const pn_prim *prims = pn_world_prims(it->world);
     bool per_light = ls->selection == PN_SELECT_ALL || ls->n == 1;

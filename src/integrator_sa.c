@@ -61,9 +61,10 @@ static inline double prim_jacobian_ratio(const pn_prim *p, bool mesh, bool two_s
 /* Inline: it runs at every shading point, before the kernel. */
 static inline bool point_to_area(const pn_integrator *it, pn_vec3 x) {
     double R = it->sa_switch_ratio;
-    /* Only the solid-angle estimator; not with the planted "drop-light-cos" bias, which is a bug
+    /* Only the solid-angle estimator (also where the projected-solid-angle estimator hands a point
+     * to it, integrator_psa.c); not with the planted "drop-light-cos" bias, which is a bug
      * of area sampling that a solid-angle render must not inherit. */
-    if (!(R > 1.0) || it->s.light_sampling != PN_LS_SOLID_ANGLE || it->bias.drop_light_cos || it->lights.n == 0)
+    if (!(R > 1.0) || it->s.light_sampling == PN_LS_MIS || it->bias.drop_light_cos || it->lights.n == 0)
         return false;
     const pn_prim *prims = NULL;
     for (int l = 0; l < it->lights.n; ++l) {

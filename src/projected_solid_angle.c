@@ -108,6 +108,15 @@ static inline double edge_at(const pn_psa_light *L, int e, pn_vec2 d, double *r2
     return L->half_mz[e] * t;
 }
 
+/* r^2, z^2 of the meridian point of edge e at direction d (edge_at without the arc length). */
+static inline void edge_radius(const pn_psa_light *L, int e, pn_vec2 d, double *r2, double *z2) {
+    pn_vec3 m = L->m[e];
+    double amz = fabs(m.z), md = m.x * d.x + m.y * d.y, dd = d.x * d.x + d.y * d.y;
+    double a2 = amz * amz * dd, l2 = a2 + md * md;
+    *r2 = l2 > 0.0 ? a2 / l2 : 0.0;
+    *z2 = l2 > 0.0 ? md * md / l2 : 1.0;
+}
+
 /* G = A_out - A_in of piece j at d, and the end points' r^2, z^2 (inner: the zenith, 0 and 1). */
 static inline double piece_at(const pn_psa_light *L, int j, pn_vec2 d, double *ri2, double *zi2, double *ro2, double *zo2) {
     double g = edge_at(L, L->out[j], d, ro2, zo2);
@@ -183,9 +192,11 @@ static bool build_pieces(pn_psa_light *L) {
             L->d[np] = pn_v2(cos(b0), sin(b0));
             L->d[np + 1] = pn_v2(cos(b1), sin(b1));
             L->out[np] = o, L->in[np] = in;
-            double r, z;
-            L->g0[np] = piece_at(L, np, L->d[np], &r, &z, &r, &z);
-            double area = piece_at(L, np, L->d[np + 1], &r, &z, &r, &z) - L->g0[np];
+            double ri, zi, ro, zo, sinw = sin(b1 - b0);
+            L->g0[np] = piece_at(L, np, L->d[np], &ri, &zi, &ro, &zo);
+            L->dg[np][0] = 0.5 * (ro - ri) * sinw; /* dG/ds at s = 0 and 1 (|d| = 1 there) */
+            double area = piece_at(L, np, L->d[np + 1], &ri, &zi, &ro, &zo) - L->g0[np];
+            L->dg[np][1] = 0.5 * (ro - ri) * sinw;
             L->cum[np + 1] = L->cum[np] + (area > 0.0 ? area : 0.0);
             ++np;
         }
@@ -298,7 +309,14 @@ static pn_vec3 sample_polygon(const pn_psa_light *L, pn_vec2 u) {
     pn_vec2 d0 = L->d[j], dd = pn_v2(L->d[j + 1].x - d0.x, L->d[j + 1].y - d0.y);
     double sinw = d0.x * dd.y - d0.y * dd.x;
     double area = L->cum[j + 1] - L->cum[j];
-    double lo = 0.0, hi = 1.0, a = area > 0.0 ? tau / area : 0.5;
+    /* Start: the cubic Hermite interpolant of the inverse s(G) from the ends' slopes. */
+    double lo = 0.0, hi = 1.0, a = 0.5;
+    if (area > 0.0) {
+        double al = tau / area, s0 = L->dg[j][0] > 0.0 ? area / L->dg[j][0] : 1.0, s1 = L->dg[j][1] > 0.0 ? area / L->dg[j][1] : 1.0;
+        s0 = s0 < 3.0 ? s0 : 3.0, s1 = s1 < 3.0 ? s1 : 3.0;
+        a = al * al * (3.0 - 2.0 * al) + al * (1.0 - al) * ((1.0 - al) * s0 - al * s1);
+        a = a > 0.0 && a < 1.0 ? a : al;
+    }
     for (int it = 0; it < PN_PSA_NEWTON_MAX_ITER; ++it) {
         d = pn_v2(d0.x + a * dd.x, d0.y + a * dd.y);
         double g = piece_at(L, j, d, &ri2, &zi2, &ro2, &zo2) - L->g0[j] - tau;
@@ -317,7 +335,8 @@ static pn_vec3 sample_polygon(const pn_psa_light *L, pn_vec2 u) {
         if ((newton && step <= PN_PSA_NEWTON_STEP) || hi - lo <= PN_PSA_NEWTON_TOL) break;
     }
     d = pn_v2(d0.x + a * dd.x, d0.y + a * dd.y);
-    piece_at(L, j, d, &ri2, &zi2, &ro2, &zo2);
+    edge_radius(L, L->out[j], d, &ro2, &zo2);
+    edge_radius(L, L->in[j], d, &ri2, &zi2);
     double l = sqrt(d.x * d.x + d.y * d.y);
     return lift(pn_v2(d.x / l, d.y / l), u.y, ri2, zi2, ro2, zo2);
 }

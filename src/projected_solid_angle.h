@@ -81,7 +81,7 @@ typedef struct pn_psa_light {
      * outer edge out[j], inner edge in[j] (-1: none), F(beta[j]) = cum[j], g0[j] the piece's
      * G = A_out - A_in at beta[j] (A_e = half_mz t_e), cum[np] = the total. */
     int np;
-    double beta[2 * PN_PSA_MAX_V + 1], cum[2 * PN_PSA_MAX_V + 1], g0[2 * PN_PSA_MAX_V];
+    double beta[2 * PN_PSA_MAX_V + 1], cum[2 * PN_PSA_MAX_V + 1], g0[2 * PN_PSA_MAX_V], dg[2 * PN_PSA_MAX_V][2];
     pn_vec2 d[2 * PN_PSA_MAX_V + 1];
     int out[2 * PN_PSA_MAX_V], in[2 * PN_PSA_MAX_V];
     pn_sa_light sa; /* SOLID */

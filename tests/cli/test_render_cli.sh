@@ -90,6 +90,18 @@ for m in (a, d):
     v = m["solid_angle_switched_points"]
     assert v is None or (isinstance(v, int) and 0 <= v <= m["eye_rays"]), v
 PY
+# --light-sampling projected-solid-angle and --psa-switch: bad values are one-line errors, the
+# value in effect is recorded (options.psa_switch, options.light_sampling).
+expect 2 "--psa-switch: must be in \[1, 1e\+12\], got 0.5" -- "$BIN" render "$S" -o "$T/x.exr" --psa-switch 0.5
+expect 2 "--psa-switch: expected a finite number, got 'nan'" -- "$BIN" render "$S" -o "$T/x.exr" --psa-switch nan
+expect 0 "" -- "$BIN" render "$S" -o "$T/psa.exr" --quiet --resolution 8x8 --light-sampling projected-solid-angle --psa-switch 3
+expect 0 "" -- "$BIN" render "$S" -o "$T/psd.exr" --quiet --resolution 8x8 --light-sampling projected-solid-angle
+/usr/bin/python3 - "$T/psa.json" "$T/psd.json" <<'PY' && ok || bad "psa_switch metadata"
+import json, sys
+a, d = (json.load(open(p)) for p in sys.argv[1:3])
+assert a["options"]["psa_switch"] == 3.0 and d["options"]["psa_switch"] == 1.0, (a["options"], d["options"])
+assert a["options"]["light_sampling"] == d["options"]["light_sampling"] == "projected-solid-angle", a["options"]
+PY
 expect 2 "missing -o" -- "$BIN" render "$S"
 expect 2 "unknown command 'rendr'" -- "$BIN" rendr "$S"
 # Bad files: the scene path in the message.

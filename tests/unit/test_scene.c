@@ -429,7 +429,7 @@ static void bad_fixture_files(void **state) {
 
 static void enum_names_round_trip(void **state) {
     (void)state;
-    static const char *const ls[] = {"area", "solid-angle", "hemisphere", "cosine", "mis"};
+    static const char *const ls[] = {"area", "solid-angle", "hemisphere", "cosine", "mis", "projected-solid-angle"};
     static const char *const pat[] = {"independent", "grid", "stratified", "halton", "sobol"};
     static const char *const pix[] = {"center", "jittered"};
     static const char *const sel[] = {"power", "uniform", "all"};

@@ -191,7 +191,7 @@ static const bad_case cases[] = {
     {"seed_negative", .extra = ",'render':{'seed':-1}", .expected = "t.json: render.seed: must be >= 0, got -1"},
     {"seed_not_integer", .extra = ",'render':{'seed':1.5}", .expected = "t.json: render.seed: must be an integer, got 1.5"},
     {"unknown_light_sampling", .extra = ",'render':{'light_sampling':'importance'}",
-     .expected = "t.json: render.light_sampling: must be one of area|solid-angle|hemisphere|cosine|mis, got 'importance'"},
+     .expected = "t.json: render.light_sampling: must be one of area|solid-angle|hemisphere|cosine|mis|projected-solid-angle, got 'importance'"},
     {"unknown_pattern", .extra = ",'render':{'pattern':'random'}",
      .expected = "t.json: render.pattern: must be one of independent|grid|stratified|halton|sobol, got 'random'"},
     {"unknown_pixel_sampling", .extra = ",'render':{'pixel_sampling':'centre'}",
