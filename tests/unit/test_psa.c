@@ -16,7 +16,9 @@
  *  5. Estimator: unoccluded probes return the closed form (Howell's rectangle form factor, or
  *     the quadrature) with relative stderr <= 1e-9 - rectangle, mesh of two triangles, two lights
  *     chosen by radiance x Omega_perp, a receiver whose horizon cuts the light; an occluded probe
- *     agrees with its exact value (|z| <= 4.5, false alarm 6.8e-6 per check).
+ *     agrees with its exact value (|z| <= 4.5, false alarm 6.8e-6 per check). The cost-aware switch
+ *     (psa_switch_ratio) hands a low-spread point to the solid-angle path and keeps a horizon-cut
+ *     one.
  * Built with PN_PSA_MUTANT (tests/cmake/psa.cmake) the module carries a planted defect (1: the
  * radial step ignores the cosine, 2: the horizon clip puts its vertex at the wrong place) and
  * main() instead demands that these checks reject it. */
@@ -432,6 +434,8 @@ static const char *head =
 
 typedef struct est { double E, se; } est;
 
+static double psa_switch = 1.0; /* the integrator's psa_switch_ratio for probe() */
+
 static est probe(const char *shapes, const char *lights, const char *sel, pn_vec3 x, pn_vec3 n, int rays, uint64_t seed) {
     char json[8192];
     snprintf(json, sizeof json, head, shapes, lights, sel);
@@ -444,6 +448,7 @@ static est probe(const char *shapes, const char *lights, const char *sel, pn_vec
     assert_int_equal(pn_world_build(&s, &w, &err), 0);
     pn_integrator it;
     assert_int_equal(pn_integrator_init(&it, &s, w, &s.render, PN_DISK_POLAR, PN_TRI_CONDITIONAL, &err), 0);
+    it.psa_switch_ratio = psa_switch;
     pn_probe p = {x, pn_normalize(n)};
     double E[1][3], se[1][3];
     pn_render_stats rs;
@@ -503,11 +508,27 @@ static void test_probe_occluded(void **st) {
     if (!(fabs(z) <= 4.5)) fail_msg("half occluded: %.9g +- %.3g, exact %.9g, z = %.2f", e.E, e.se, exact, z);
 }
 
+/* The cost-aware switch: with R = 1e6 a light overhead (cosine spread ~1.1) is handed to the
+ * solid-angle path (the estimate gets a variance, stays on the closed form: |z| <= 4.5), a light
+ * the horizon cuts never is (still exact). */
+static void test_switch(void **st) {
+    (void)st;
+    const char *sq = "{\"type\":\"parallelogram\",\"origin\":[-0.5,-0.5,2],\"edge1\":[0,1,0],\"edge2\":[1,0,0],\"radiance\":[20,20,20]}";
+    double exact = PN_PI * 20.0 * 4.0 * howell_corner(0.5, 0.5, 2.0);
+    psa_switch = 1e6;
+    est e = probe("", sq, "power", pn_v3(0, 0, 0), pn_v3(0, 0, 1), 4096, 8);
+    double op = omega_perp_quad(&configs[3]);
+    est h = probe("", sq, "power", configs[3].x, configs[3].n, 64, 9);
+    psa_switch = 1.0;
+    if (!(e.se > 1e-6 * exact && fabs(e.E - exact) <= 4.5 * e.se)) fail_msg("switched: %.9g +- %.3g, exact %.9g", e.E, e.se, exact);
+    expect_exact("horizon-cut, never switched", h, 20.0 * op);
+}
+
 #ifdef PN_PSA_MUTANT
 /* The mutant builds: the checks above must reject the planted defect. */
 int main(void) {
     (void)test_omega_perp, (void)test_chi2, (void)test_pdf_matches_density, (void)test_jacobian, (void)test_inverse;
-    (void)test_probes_exact, (void)test_probe_occluded;
+    (void)test_probes_exact, (void)test_probe_occluded, (void)test_switch;
     int count = chi2_count(), rejected = 0, wrong_op = 0, wrong_jac = 0;
     for (int i = 0; i < NCONF; ++i) {
         pn_psa_light L;
@@ -534,7 +555,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_omega_perp),      cmocka_unit_test(test_chi2),       cmocka_unit_test(test_pdf_matches_density),
         cmocka_unit_test(test_jacobian),        cmocka_unit_test(test_inverse),    cmocka_unit_test(test_probes_exact),
-        cmocka_unit_test(test_probe_occluded),
+        cmocka_unit_test(test_probe_occluded),  cmocka_unit_test(test_switch),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
