@@ -54,7 +54,7 @@ static double ball_cos_spread(pn_vec3 c, double rho, pn_vec3 x, pn_vec3 n) {
 }
 
 /* Whether projected-solid-angle sampling is kept at (x, n): some light that is not dark from x
- * and is sampled by it (parallelograms, triangles, meshes) has a cosine spread > R (docs/sampling.md
+ * and is sampled by it (parallelograms, triangles, meshes, spheres) has a cosine spread > R (docs/sampling.md
  * s.6). Reads only (x, n, lights): deterministic per shading point. */
 static bool psa_pays(const pn_integrator *it, pn_vec3 x, pn_vec3 n) {
     double R = it->psa_switch_ratio;
@@ -72,6 +72,7 @@ static bool psa_pays(const pn_integrator *it, pn_vec3 x, pn_vec3 n) {
             pn_vec3 v[4] = {p->p, pn_add(p->p, p->a), pn_add(p->p, p->b), pn_add(pn_add(p->p, p->a), p->b)};
             if (p->type == PN_PRIM_TRIANGLE && poly_cos_spread(v, 3, x, n) > R) return true;
             if (p->type == PN_PRIM_PARALLELOGRAM && poly_cos_spread(v, 4, x, n) > R) return true;
+            if (p->type == PN_PRIM_SPHERE && ball_cos_spread(p->p, p->r, x, n) > R) return true;
         }
     }
     return false;

@@ -257,8 +257,39 @@ void pn_psa_prepare_disk(pn_psa_light *L, pn_vec3 x, pn_vec3 n, pn_vec3 c, pn_ve
 
 void pn_psa_prepare_sphere(pn_psa_light *L, pn_vec3 x, pn_vec3 n, pn_vec3 c, double r) {
     frame(L, x, n);
+    pn_vec3 d = pn_sub(c, x);
+    double dist = pn_length(d);
+    if (dist > r && r > 0.0) {
+        pn_vec3 a = to_local(L, pn_scale(d, 1.0 / dist));
+        double sin_a = r / dist;
+        if (a.z > sin_a) { /* the whole cap is above the horizon */
+            L->branch = PN_PSA_CAP;
+            L->sc = c, L->sr = r, L->caxis = a;
+            L->sin2_a = sin_a * sin_a;
+            L->cos_a = sqrt((dist - r) * (dist + r)) / dist;
+            double rxy = sqrt(a.x * a.x + a.y * a.y);
+            L->ec = rxy > 0.0 ? pn_v2(a.x / rxy, a.y / rxy) : pn_v2(1.0, 0.0);
+            L->e0 = pn_v2(L->cos_a * a.x, L->cos_a * a.y);
+            L->a1 = sin_a * a.z, L->a2 = sin_a;
+            L->omega_perp = L->weight = PN_PI * L->sin2_a * a.z;
+            return;
+        }
+    }
     pn_sa_prepare_sphere(&L->sa, x, c, r);
     prepare_solid(L);
+}
+
+static pn_vec3 sample_cap(const pn_psa_light *L, pn_vec2 u) {
+    pn_vec2 q = pn_sample_disk_concentric(u);
+    double px = L->e0.x + L->a1 * q.x * L->ec.x - L->a2 * q.y * L->ec.y;
+    double py = L->e0.y + L->a1 * q.x * L->ec.y + L->a2 * q.y * L->ec.x;
+    double z2 = 1.0 - (px * px + py * py);
+    pn_vec3 w = pn_v3(px, py, sqrt(z2 > 0.0 ? z2 : 0.0));
+    return pn_scale(w, 1.0 / pn_length(w));
+}
+
+static bool inside_cap(const pn_psa_light *L, pn_vec3 wl) {
+    return wl.z > 0.0 && pn_dot(wl, L->caxis) > 0.0 && pn_length2(pn_cross(wl, L->caxis)) <= L->sin2_a;
 }
 
 /* The piece holding polar direction dir (unit, local xy) and its offset from the piece's start. */
@@ -348,6 +379,18 @@ static int no_sample(pn_sa_sample *res) {
 
 int pn_psa_light_sample(const pn_psa_light *L, pn_vec2 u, pn_rng *rng, pn_sa_sample *res) {
     if (L->branch == PN_PSA_SOLID) return pn_sa_light_sample(&L->sa, u, rng, res);
+    if (L->branch == PN_PSA_CAP) {
+        pn_vec3 wl = sample_cap(L, u), w = to_world(L, wl);
+        /* The nearest root of |x + t w - c| = r as the product of the roots over the larger. */
+        pn_vec3 d = pn_sub(L->sc, L->x);
+        double b = pn_dot(d, w), dist2 = pn_length2(d), r = L->sr;
+        double disc = sqrt(fmax(0.0, r * r - pn_length2(pn_cross(d, w))));
+        double t = (dist2 - r * r) / (b + disc), pdf = wl.z / L->omega_perp;
+        if (!(t > 0.0) || !isfinite(t) || !(pdf > 0.0)) return no_sample(res);
+        res->w = w, res->y = pn_madd(L->x, w, t), res->dist = t, res->pdf = pdf;
+        res->used_fallback = false, res->tries = 1;
+        return 1;
+    }
     if (L->branch != PN_PSA_POLYGON) return no_sample(res);
     pn_vec3 wl = sample_polygon(L, u);
     pn_vec3 w = to_world(L, wl);
@@ -373,6 +416,10 @@ static bool inside_polygon(const pn_psa_light *L, pn_vec3 wl) {
 
 double pn_psa_light_pdf(const pn_psa_light *L, pn_vec3 w) {
     if (L->branch == PN_PSA_SOLID) return pn_sa_light_pdf(&L->sa, w);
+    if (L->branch == PN_PSA_CAP) {
+        pn_vec3 wl = to_local(L, w);
+        return inside_cap(L, wl) ? wl.z / L->omega_perp : 0.0;
+    }
     if (L->branch != PN_PSA_POLYGON) return 0.0;
     pn_vec3 wl = to_local(L, w);
     return inside_polygon(L, wl) ? wl.z / L->omega_perp : 0.0;
@@ -380,6 +427,17 @@ double pn_psa_light_pdf(const pn_psa_light *L, pn_vec3 w) {
 
 bool pn_psa_light_invert(const pn_psa_light *L, pn_vec3 w, pn_vec2 *u) {
     if (L->branch == PN_PSA_SOLID) return pn_sa_light_invert(&L->sa, w, u);
+    if (L->branch == PN_PSA_CAP) {
+        pn_vec3 wl = to_local(L, w);
+        if (!inside_cap(L, wl)) return false;
+        double qx = wl.x - L->e0.x, qy = wl.y - L->e0.y;
+        pn_vec2 q = pn_v2((qx * L->ec.x + qy * L->ec.y) / L->a1, (qy * L->ec.x - qx * L->ec.y) / L->a2);
+        double l2 = q.x * q.x + q.y * q.y;
+        if (l2 > 1.0) q = pn_v2(q.x / sqrt(l2), q.y / sqrt(l2)); /* rim points rounded outward */
+        pn_vec2 v = pn_invert_disk_concentric(q);
+        *u = pn_v2(fmin(fmax(v.x, 0.0), 1.0), fmin(fmax(v.y, 0.0), 1.0));
+        return true;
+    }
     if (L->branch != PN_PSA_POLYGON) return false;
     pn_vec3 wl = to_local(L, w);
     if (!inside_polygon(L, wl)) return false;

@@ -38,8 +38,14 @@
  * with a numerical Jacobian and chi-square in tests/unit/test_psa.c); the pdf returned is the
  * closed form, never an estimate. Inverse: closed form (phi, F(phi), r^2).
  *
- * Disks and spheres are sampled by solid angle (solid_angle.h, its exact pdf and its own
- * fallbacks) through this interface (branch PN_PSA_SOLID): correct but not zero-variance.
+ * Spheres wholly above the horizon (branch PN_PSA_CAP): the cap of half-angle alpha about the unit
+ * direction c to the centre has a boundary circle that projects to an ellipse centred at
+ * cos(alpha) c_xy with semi-axes sin(alpha) c_z (along c_xy) and sin(alpha) (across), so
+ * Omega_perp = pi sin^2(alpha) c_z and a concentric-disk point mapped affinely into the ellipse
+ * and lifted is exact and closed form (inverse: the affine map back, then the concentric inverse).
+ * Spheres the horizon cuts (or that contain x) and disks are sampled by solid angle (solid_angle.h,
+ * its exact pdf and its own fallbacks) through this interface (branch PN_PSA_SOLID): correct but
+ * not zero-variance.
  * Polygons take that branch too when the construction would be ill-conditioned: a vertex
  * exactly at the zenith, or a winding that is neither 0 nor 2 pi after rounding.
  *
@@ -61,6 +67,7 @@
 typedef enum pn_psa_branch {
     PN_PSA_NONE,    /* nothing above the horizon (Omega_perp = 0), or x in the light's plane */
     PN_PSA_POLYGON, /* exact projected-solid-angle sampling of the clipped polygon */
+    PN_PSA_CAP,     /* exact: a sphere wholly above the horizon (its cap projects to an ellipse) */
     PN_PSA_SOLID    /* solid-angle sampling (disks, spheres, degenerate polygons) */
 } pn_psa_branch;
 
@@ -84,6 +91,11 @@ typedef struct pn_psa_light {
     double beta[2 * PN_PSA_MAX_V + 1], cum[2 * PN_PSA_MAX_V + 1], g0[2 * PN_PSA_MAX_V], dg[2 * PN_PSA_MAX_V][2];
     pn_vec2 d[2 * PN_PSA_MAX_V + 1];
     int out[2 * PN_PSA_MAX_V], in[2 * PN_PSA_MAX_V];
+    /* CAP: the sphere (world centre, radius), the cap's unit axis (local), cos and sin^2 of its
+     * half-angle, and the ellipse: centre e0, unit axis ec (radial) with semi-axis a1, e_perp with a2. */
+    pn_vec3 sc, caxis;
+    double sr, cos_a, sin2_a, a1, a2;
+    pn_vec2 e0, ec;
     pn_sa_light sa; /* SOLID */
 } pn_psa_light;
 

@@ -19,6 +19,10 @@
  *     agrees with its exact value (|z| <= 4.5, false alarm 6.8e-6 per check). The cost-aware switch
  *     (psa_switch_ratio) hands a low-spread point to the solid-angle path and keeps a horizon-cut
  *     one.
+ *  6. Spheres wholly above the horizon (exact cap branch): Omega_perp against a quadrature over the
+ *     cone (1e-9), chi-square in directions against [the ray meets the sphere] max(0, cos) /
+ *     Omega_perp, cos / pdf = Omega_perp per sample, inverse, numerical Jacobian (1e-7), an exact
+ *     probe; a sphere the horizon cuts takes the solid-angle branch.
  * Built with PN_PSA_MUTANT (tests/cmake/psa.cmake) the module carries a planted defect (1: the
  * radial step ignores the cosine, 2: the horizon clip puts its vertex at the wrong place) and
  * main() instead demands that these checks reject it. */
@@ -508,6 +512,136 @@ static void test_probe_occluded(void **st) {
     if (!(fabs(z) <= 4.5)) fail_msg("half occluded: %.9g +- %.3g, exact %.9g, z = %.2f", e.E, e.se, exact, z);
 }
 
+/* ---- 6. spheres wholly above the horizon ----------------------------------------------------- */
+
+typedef struct sconfig {
+    const char *name;
+    pn_vec3 c;
+    double r;
+    pn_vec3 x, n;
+} sconfig;
+
+static const sconfig sconfigs[] = {
+    {"sphere overhead", {0, 0, 3}, 0.5, {0, 0, 0}, {0, 0, 1}},
+    {"sphere zenith off-centre", {0.1, 0, 2}, 0.5, {0, 0, 0}, {0, 0, 1}},
+    {"sphere tilted", {2, 1, 2}, 0.7, {0, 0, 0}, {0.3, 0.2, 1}},
+    {"sphere near horizon", {3, 0, 0.8}, 0.5, {0, 0, 0}, {0, 0, 1}},
+    {"sphere tiny far", {50, 30, 100}, 0.01, {0, 0, 0}, {0.1, -0.2, 1}},
+    {"sphere huge near", {0, 0, 1.001}, 1.0, {0, 0, 0}, {0, 0.01, 1}},
+};
+#define NSCONF ((int)(sizeof sconfigs / sizeof sconfigs[0]))
+
+typedef struct sctx {
+    const sconfig *cf;
+    pn_psa_light L;
+    pn_vec3 axis, n;
+    double one_minus_cos, op_ref;
+} sctx;
+
+static void sprepare(const sconfig *cf, sctx *c) {
+    c->cf = cf;
+    c->n = pn_normalize(cf->n);
+    pn_psa_prepare_sphere(&c->L, cf->x, c->n, cf->c, cf->r);
+    pn_vec3 d = pn_sub(cf->c, cf->x);
+    double l = pn_length(d), s2 = cf->r * cf->r / (l * l);
+    c->axis = pn_scale(d, 1.0 / l);
+    c->one_minus_cos = s2 / (1.0 + sqrt(1.0 - s2));
+    /* Independent Omega_perp: Gauss-Legendre over the cone (1 - cos theta, phi), 16 x 32 panels. */
+    pn_vec3 t, b;
+    pn_basis(c->axis, &t, &b);
+    double sum = 0.0, T = c->one_minus_cos;
+    for (int i = 0; i < 16; ++i)
+        for (int j = 0; j < 32; ++j)
+            for (int a = 0; a < 5; ++a)
+                for (int k = 0; k < 5; ++k) {
+                    double tt = T * (i + 0.5 * (1 + gl_x[a])) / 16, ph = 2 * PN_PI * (j + 0.5 * (1 + gl_x[k])) / 32;
+                    double sn = sqrt(tt * (2 - tt));
+                    pn_vec3 w = pn_add(pn_scale(c->axis, 1 - tt), pn_add(pn_scale(t, sn * cos(ph)), pn_scale(b, sn * sin(ph))));
+                    sum += gl_w[a] * gl_w[k] * fmax(0.0, pn_dot(c->n, w)) * (T / 32) * (PN_PI / 32);
+                }
+    c->op_ref = sum;
+}
+
+/* [the ray meets the sphere] max(0, n . w) / Omega_perp (quadrature): the test's own hit test. */
+static double sref_density(const sctx *c, pn_vec3 w) {
+    pn_vec3 d = pn_sub(c->cf->c, c->cf->x);
+    bool hit = pn_dot(d, w) > 0.0 && pn_length2(pn_cross(d, w)) <= c->cf->r * c->cf->r;
+    double cx = pn_dot(c->n, w);
+    return hit && cx > 0.0 ? cx / c->op_ref : 0.0;
+}
+
+static pn_vec3 schi_sample(void *p, pn_rng *rng) {
+    sctx *c = p;
+    double u0 = pn_rng_next(rng), u1 = pn_rng_next(rng);
+    pn_sa_sample res;
+    if (!pn_psa_light_sample(&c->L, pn_v2(u0, u1), NULL, &res)) return pn_v3(NAN, NAN, NAN);
+    return res.w;
+}
+
+static double schi_pdf(void *p, pn_vec3 w) { return sref_density(p, w); }
+
+static void test_sphere_caps(void **st) {
+    (void)st;
+    int bad = 0;
+    for (int i = 0; i < NSCONF; ++i) {
+        static sctx c;
+        sprepare(&sconfigs[i], &c);
+        assert_int_equal(c.L.branch, PN_PSA_CAP);
+        double err = fabs(c.L.omega_perp - c.op_ref) / c.op_ref;
+        if (err > 1e-9) print_error("%s: Omega_perp %.15g, quadrature %.15g\n", c.cf->name, c.L.omega_perp, c.op_ref), ++bad;
+        /* chi-square in directions about the cap's axis */
+        pn_chi2_dirs d = {schi_sample, schi_pdf, &c, c.axis, fmin(2.0, 1.2 * c.one_minus_cos), {0, 0, 0}, {0, 0, 0}};
+        pn_chi2_config cfg;
+        pn_chi2_defaults(&cfg);
+        pn_chi2_use_directions(&cfg, &d);
+        cfg.name = c.cf->name, cfg.samples = 200000, cfg.res_x = cfg.res_y = 32, cfg.seed = 300 + (uint64_t)i;
+        cfg.test_count = NSCONF, cfg.min_depth = 4;
+        pn_chi2_result r;
+        if (!pn_chi2_run(&cfg, &r)) print_error("%s\n", r.message), ++bad;
+        /* per sample: cos / pdf = Omega_perp, pdf() agrees, inverse, numerical Jacobian */
+        pn_rng rng = pn_rng_make(pn_rng_key(13, (uint64_t)i, 0));
+        double worst_inv = 0.0, worst_jac = 0.0;
+        for (int k = 0; k < 2000; ++k) {
+            double u0 = 0.05 + 0.9 * pn_rng_next(&rng), u1 = 0.05 + 0.9 * pn_rng_next(&rng);
+            pn_sa_sample res;
+            assert_true(pn_psa_light_sample(&c.L, pn_v2(u0, u1), NULL, &res));
+            if (fabs(pn_dot(c.n, res.w) / res.pdf - c.L.omega_perp) > 1e-12 * c.L.omega_perp) ++bad;
+            double pr = sref_density(&c, res.w), pm = pn_psa_light_pdf(&c.L, res.w);
+            if (pr > 0.0 && pm > 0.0 && fabs(pm - pr) > 1e-8 * pr) ++bad;
+            pn_vec2 v;
+            if (pn_psa_light_invert(&c.L, res.w, &v)) worst_inv = fmax(worst_inv, fmax(fabs(v.x - u0), fabs(v.y - u1)));
+            /* the concentric map has kinks on the square's diagonals: stay off them */
+            if (fabs(fabs(u0 - 0.5) - fabs(u1 - 0.5)) < 0.01 || k % 4) continue;
+            const double h = 2e-4;
+            pn_vec3 dd[2];
+            for (int a = 0; a < 2; ++a) {
+                double e0 = a == 0 ? h : 0, e1 = a == 0 ? 0 : h;
+                pn_sa_sample q[4];
+                pn_psa_light_sample(&c.L, pn_v2(u0 + e0, u1 + e1), NULL, &q[0]);
+                pn_psa_light_sample(&c.L, pn_v2(u0 - e0, u1 - e1), NULL, &q[1]);
+                pn_psa_light_sample(&c.L, pn_v2(u0 + 2 * e0, u1 + 2 * e1), NULL, &q[2]);
+                pn_psa_light_sample(&c.L, pn_v2(u0 - 2 * e0, u1 - 2 * e1), NULL, &q[3]);
+                dd[a] = pn_scale(pn_sub(pn_scale(pn_sub(q[0].w, q[1].w), 8.0), pn_sub(q[2].w, q[3].w)), 1.0 / (12.0 * h));
+            }
+            worst_jac = fmax(worst_jac, fabs(1.0 / pn_length(pn_cross(dd[0], dd[1])) / res.pdf - 1.0));
+        }
+        double floor = 1e-7 + 1e-15 / c.L.omega_perp;
+        if (worst_inv > 1e-10 + 1e-15 / c.L.omega_perp) print_error("%s: inverse off by %.2e\n", c.cf->name, worst_inv), ++bad;
+        if (worst_jac > floor) print_error("%s: Jacobian density off by %.2e (allowed %.2e)\n", c.cf->name, worst_jac, floor), ++bad;
+    }
+    /* The horizon cuts this one: sampled by solid angle (not exact, still the exact SA pdf). */
+    pn_psa_light L;
+    pn_psa_prepare_sphere(&L, pn_v3(0, 0, 0), pn_v3(0, 0, 1), pn_v3(2, 0, 0.3), 0.5);
+    assert_int_equal(L.branch, PN_PSA_SOLID);
+    assert_int_equal(bad, 0);
+    /* The estimator: an unoccluded receiver below a sphere light is exact. */
+    const char *sph = "{\"type\":\"sphere\",\"center\":[0.3,0.2,3],\"radius\":0.6,\"radiance\":[7,7,7]}";
+    sctx c;
+    sconfig sc = {"probe", {0.3, 0.2, 3}, 0.6, {0, 0, 0.5}, {0.1, 0, 1}};
+    sprepare(&sc, &c);
+    expect_exact("sphere probe", probe("", sph, "power", sc.x, sc.n, 64, 10), 7.0 * c.op_ref);
+}
+
 /* The cost-aware switch: with R = 1e6 a light overhead (cosine spread ~1.1) is handed to the
  * solid-angle path (the estimate gets a variance, stays on the closed form: |z| <= 4.5), a light
  * the horizon cuts never is (still exact). */
@@ -528,7 +662,7 @@ static void test_switch(void **st) {
 /* The mutant builds: the checks above must reject the planted defect. */
 int main(void) {
     (void)test_omega_perp, (void)test_chi2, (void)test_pdf_matches_density, (void)test_jacobian, (void)test_inverse;
-    (void)test_probes_exact, (void)test_probe_occluded, (void)test_switch;
+    (void)test_probes_exact, (void)test_probe_occluded, (void)test_switch, (void)test_sphere_caps;
     int count = chi2_count(), rejected = 0, wrong_op = 0, wrong_jac = 0;
     for (int i = 0; i < NCONF; ++i) {
         pn_psa_light L;
@@ -555,7 +689,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_omega_perp),      cmocka_unit_test(test_chi2),       cmocka_unit_test(test_pdf_matches_density),
         cmocka_unit_test(test_jacobian),        cmocka_unit_test(test_inverse),    cmocka_unit_test(test_probes_exact),
-        cmocka_unit_test(test_probe_occluded),  cmocka_unit_test(test_switch),
+        cmocka_unit_test(test_probe_occluded),  cmocka_unit_test(test_switch),     cmocka_unit_test(test_sphere_caps),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
