@@ -306,6 +306,7 @@ static int find_piece(const pn_psa_light *L, pn_vec2 dir) {
 /* Lifts the point at polar direction d, r^2 = (1 - v) ri2 + v ro2, to the hemisphere. */
 static inline pn_vec3 lift(pn_vec2 d, double v, double ri2, double zi2, double ro2, double zo2) {
 #if PN_PSA_MUTANT == 1
+    (void)ri2, (void)ro2;
     double z = (1.0 - v) * sqrt(zi2) + v * sqrt(zo2), r = sqrt(fmax(0.0, 1.0 - z * z));
 #else
     double r = sqrt((1.0 - v) * ri2 + v * ro2), z = sqrt((1.0 - v) * zi2 + v * zo2);
