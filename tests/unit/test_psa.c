@@ -492,6 +492,9 @@ static void test_probes_exact(void **st) {
     double exact2 = exact + PN_PI * 80.0 * 2.0 * (howell_corner(2.0, 0.5, 2.0) - howell_corner(1.0, 0.5, 2.0));
     expect_exact("two lights, power", probe("", two, "power", pn_v3(0, 0, 0), pn_v3(0, 0, 1), 64, 3), exact2);
     expect_exact("two lights, all", probe("", two, "all", pn_v3(0, 0, 0), pn_v3(0, 0, 1), 64, 4), exact2);
+    /* Uniform choice of the light (then its primitive by Omega_perp): unbiased, not exact. */
+    est un = probe("", two, "uniform", pn_v3(0, 0, 0), pn_v3(0, 0, 1), 4096, 11);
+    if (!(un.se > 1e-6 * exact2 && fabs(un.E - exact2) <= 4.5 * un.se)) fail_msg("two lights, uniform: %.9g +- %.3g, exact %.9g", un.E, un.se, exact2);
     /* A receiver whose horizon cuts the light (config "crossing horizon"): quadrature. */
     double op = omega_perp_quad(&configs[3]);
     expect_exact("horizon", probe("", sq, "power", configs[3].x, configs[3].n, 64, 5), 20.0 * op);
