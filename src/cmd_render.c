@@ -25,7 +25,7 @@ static const char usage[] =
     "options (each overrides the scene's \"render\" block):\n"
     "  --spp N               eye rays per pixel\n"
     "  --shadow-rays M       shadow rays (light samples) per eye ray\n"
-    "  --light-sampling S    area | solid-angle | hemisphere | cosine | mis\n"
+    "  --light-sampling S    area | solid-angle | hemisphere | cosine | mis | projected-solid-angle\n"
     "  --pattern P           independent | grid | stratified | halton | sobol\n"
     "  --fixed-pattern       the same pattern in every pixel (default: randomised per pixel)\n"
     "  --random-pattern      randomise per pixel (overrides the scene's fixed_pattern)\n"
@@ -35,6 +35,9 @@ static const char usage[] =
     "  --solid-angle-switch R  solid-angle estimator: shading points where every light's\n"
     "                        area/solid-angle density ratio spread is <= R (>= 1) are sampled by\n"
     "                        area (cheaper, same expectation); 1 = pure solid-angle (default 1000)\n"
+    "  --psa-switch R        projected-solid-angle estimator: shading points where the receiver's\n"
+    "                        cosine varies by <= R (>= 1) over every light are sampled as by\n"
+    "                        solid-angle (cheaper, same expectation); 1 = pure (default 1)\n"
     "  --seed K              random seed (non-negative integer)\n"
     "  --replicates K        K independently randomised copies of the pattern (K x the samples);\n"
     "                        the variance layer (probes: stderr) is then the variance of their\n"
@@ -57,7 +60,7 @@ static const char usage[] =
 enum {
     OPT_SPP = 256, OPT_SHADOW, OPT_LS, OPT_PATTERN, OPT_FIXED, OPT_RANDOM, OPT_PIXEL, OPT_SEL, OPT_MIS,
     OPT_SEED, OPT_RES, OPT_DISK, OPT_TRI, OPT_THREADS, OPT_PNG, OPT_EXPOSURE, OPT_JSON, OPT_QUIET, OPT_PROBES, OPT_VIS,
-    OPT_MAXMEM, OPT_PARTIAL, OPT_SASWITCH, OPT_REPLICATES
+    OPT_MAXMEM, OPT_PARTIAL, OPT_SASWITCH, OPT_REPLICATES, OPT_PSASWITCH
 };
 
 static const struct option long_opts[] = {
@@ -75,6 +78,7 @@ static const struct option long_opts[] = {
     {"partial-on-interrupt", no_argument, 0, OPT_PARTIAL}, {"help", no_argument, 0, 'h'},
     {"solid-angle-switch", required_argument, 0, OPT_SASWITCH},
     {"replicates", required_argument, 0, OPT_REPLICATES},
+    {"psa-switch", required_argument, 0, OPT_PSASWITCH},
     {0, 0, 0, 0}};
 
 /* What the user asked for on the command line; -1 / NULL = not given (scene default). */
@@ -86,6 +90,7 @@ typedef struct render_args {
     uint64_t seed, max_memory; /* max_memory 0: no limit */
     double exposure;
     double sa_switch; /* --solid-angle-switch (default PN_SA_SWITCH_DEFAULT) */
+    double psa_switch; /* --psa-switch (default PN_PSA_SWITCH_DEFAULT) */
     pn_disk_warp disk_warp;
     pn_triangle_warp tri_warp;
     pn_visibility visibility;
@@ -101,6 +106,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
     a->light_sampling = a->pattern = a->pixel_sampling = a->light_selection = a->mis_heuristic = a->fixed = -1;
     a->sa_switch = PN_SA_SWITCH_DEFAULT;
     a->replicates = 1;
+    a->psa_switch = PN_PSA_SWITCH_DEFAULT;
     if (pn_cli_check_long_options("render", argc, argv, long_opts, err)) return -1;
     optind = 1;
     opterr = 0;
@@ -114,7 +120,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_SHADOW: rc = pn_cli_int("--shadow-rays", v, 1, PN_MAX_SAMPLES, &a->shadow_rays, err); break;
         case OPT_LS: {
             pn_light_sampling x;
-            rc = pn_light_sampling_parse(v, &x) ? bad_choice(err, "--light-sampling", v, "area|solid-angle|hemisphere|cosine|mis") : (a->light_sampling = (int)x, 0);
+            rc = pn_light_sampling_parse(v, &x) ? bad_choice(err, "--light-sampling", v, "area|solid-angle|hemisphere|cosine|mis|projected-solid-angle") : (a->light_sampling = (int)x, 0);
             break;
         }
         case OPT_PATTERN: {
@@ -153,6 +159,7 @@ static int parse_args(int argc, char **argv, render_args *a, pn_error *err) {
         case OPT_PARTIAL: a->partial = true; break;
         case OPT_REPLICATES: rc = pn_cli_int("--replicates", v, 1, PN_MAX_REPLICATES, &a->replicates, err); break;
         case OPT_SASWITCH: rc = pn_cli_double("--solid-angle-switch", v, 1.0, 1e12, &a->sa_switch, err); break;
+        case OPT_PSASWITCH: rc = pn_cli_double("--psa-switch", v, 1.0, 1e12, &a->psa_switch, err); break;
         case OPT_VIS: rc = pn_visibility_parse(v, &a->visibility) ? bad_choice(err, "--visibility", v, "auto|brute-force|bvh|embree") : 0; break;
         case 'h': fputs(usage, stdout); exit(0);
         case ':': return pn_error_set(err, PN_EXIT_BAD_INPUT, "option %s needs a value", argv[optind - 1]);
@@ -216,6 +223,7 @@ static json_t *options_json(const pn_scene *sc, const render_args *a) {
                      "width", sc->film.width, "height", sc->film.height);
     json_object_set_new(o, "solid_angle_switch", json_real(a->sa_switch));
     json_object_set_new(o, "replicates", json_integer(a->replicates));
+    json_object_set_new(o, "psa_switch", json_real(a->psa_switch));
     return o;
 }
 
@@ -430,6 +438,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     if (pn_world_build_ex(&sc, a.visibility, &world, err)) goto done;
     if (pn_integrator_init(&it, &sc, world, &sc.render, a.disk_warp, a.tri_warp, err)) goto done;
     it.sa_switch_ratio = a.sa_switch;
+    it.psa_switch_ratio = a.psa_switch;
     it_ok = true;
     if (a.partial) install_partial_handler();
     else pn_atomic_install_signal_cleanup();

@@ -47,6 +47,7 @@ int pn_integrator_init(pn_integrator *it, const pn_scene *scene, const pn_world 
     it->world = world;
     it->s = *s;
     it->sa_switch_ratio = PN_SA_SWITCH_DEFAULT;
+    it->psa_switch_ratio = PN_PSA_SWITCH_DEFAULT;
     it->fast_float = true;
     if (pn_planted_bias_parse(getenv("PENUMBRA_PLANT_BIAS"), &it->bias, err)) return -1;
     if (PN_DEFECT(LIGHT_COS_DROPPED)) it->bias.drop_light_cos = true;
@@ -110,6 +111,7 @@ void pn_integrator_sample(const pn_integrator *it, pn_vec3 x, pn_vec3 n, int32_t
     case PN_LS_COSINE: cnt->rays += sample_directional(it, x, n, self, pattern, scale, acc); break;
     case PN_LS_SOLID_ANGLE:
     case PN_LS_MIS: pn_integrator_sample_sa_mis(it, x, n, self, pattern, select_key, scale, acc, cnt); break;
+    case PN_LS_PROJECTED_SOLID_ANGLE: pn_integrator_sample_psa(it, x, n, self, pattern, select_key, scale, acc, cnt); break;
     default: cnt->rays += pn_integrator_sample_area(it, x, n, self, pattern, select_key, scale, acc); break;
     }
 }
