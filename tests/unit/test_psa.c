@@ -164,9 +164,10 @@ static bool hits(const config *cf, pn_vec3 w) {
     return cf->nv == 4 ? (u <= 1.0 && v <= 1.0) : (u + v <= 1.0);
 }
 
+/* The chi-square contexts start with the prepared light, so one direction sampler serves both. */
 typedef struct chi_ctx {
-    const config *cf;
     pn_psa_light L;
+    const config *cf;
     double op_ref;
 } chi_ctx;
 
@@ -237,10 +238,10 @@ static int chi2_count(void) {
 }
 
 static pn_vec3 chi_sample_dir(void *p, pn_rng *rng) {
-    chi_ctx *c = p;
+    const pn_psa_light *L = p; /* the context's first member */
     double u0 = pn_rng_next(rng), u1 = pn_rng_next(rng);
     pn_sa_sample res;
-    if (!pn_psa_light_sample(&c->L, pn_v2(u0, u1), NULL, &res)) return pn_v3(NAN, NAN, NAN);
+    if (!pn_psa_light_sample(L, pn_v2(u0, u1), NULL, &res)) return pn_v3(NAN, NAN, NAN);
     return res.w;
 }
 
@@ -535,8 +536,8 @@ static const sconfig sconfigs[] = {
 #define NSCONF ((int)(sizeof sconfigs / sizeof sconfigs[0]))
 
 typedef struct sctx {
+    pn_psa_light L; /* first: chi_sample_dir */
     const sconfig *cf;
-    pn_psa_light L;
     pn_vec3 axis, n;
     double one_minus_cos, op_ref;
 } sctx;
@@ -573,14 +574,6 @@ static double sref_density(const sctx *c, pn_vec3 w) {
     return hit && cx > 0.0 ? cx / c->op_ref : 0.0;
 }
 
-static pn_vec3 schi_sample(void *p, pn_rng *rng) {
-    sctx *c = p;
-    double u0 = pn_rng_next(rng), u1 = pn_rng_next(rng);
-    pn_sa_sample res;
-    if (!pn_psa_light_sample(&c->L, pn_v2(u0, u1), NULL, &res)) return pn_v3(NAN, NAN, NAN);
-    return res.w;
-}
-
 static double schi_pdf(void *p, pn_vec3 w) { return sref_density(p, w); }
 
 static void test_sphere_caps(void **st) {
@@ -593,7 +586,7 @@ static void test_sphere_caps(void **st) {
         double err = fabs(c.L.omega_perp - c.op_ref) / c.op_ref;
         if (err > 1e-9) print_error("%s: Omega_perp %.15g, quadrature %.15g\n", c.cf->name, c.L.omega_perp, c.op_ref), ++bad;
         /* chi-square in directions about the cap's axis */
-        pn_chi2_dirs d = {schi_sample, schi_pdf, &c, c.axis, fmin(2.0, 1.2 * c.one_minus_cos), {0, 0, 0}, {0, 0, 0}};
+        pn_chi2_dirs d = {chi_sample_dir, schi_pdf, &c, c.axis, fmin(2.0, 1.2 * c.one_minus_cos), {0, 0, 0}, {0, 0, 0}};
         pn_chi2_config cfg;
         pn_chi2_defaults(&cfg);
         pn_chi2_use_directions(&cfg, &d);
