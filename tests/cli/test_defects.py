@@ -7,7 +7,7 @@
    changes nothing: the image is pixel-identical to one rendered without it and its metadata
    names no defect.
 2. Test-hooks build: with no defect it renders the release build's pixels (the fast paths are
-   the same code); an unknown defect name is one line and exit 2; a defect is announced in the
+   the same code; five scene / estimator / pattern combinations); an unknown defect name is one line and exit 2; a defect is announced in the
    metadata and changes the image.
 3. One cheap defect is killed: tools/dev/killtable.py on soft_shadow, area sampling, independent
    pattern (validate's quick budget restricted to that one configuration): the baseline passes
@@ -38,15 +38,15 @@ def check(ok, what):
         failures.append(what)
 
 
-def render(exe, name, defect=None):
+def render(exe, name, defect=None, scene=SCENE, estimator="area", pattern="independent"):
     env = dict(os.environ)
     env.pop("PENUMBRA_TEST_DEFECT", None)
     env.pop("PENUMBRA_PLANT_BIAS", None)
     if defect:
         env["PENUMBRA_TEST_DEFECT"] = defect
     out = os.path.join(WORK, name + ".exr")
-    p = subprocess.run([exe, "render", SCENE, "-o", out, "--quiet", "--resolution", "32x32", "--spp", "1",
-                        "--shadow-rays", "16", "--light-sampling", "area", "--pattern", "independent",
+    p = subprocess.run([exe, "render", scene, "-o", out, "--quiet", "--resolution", "32x32", "--spp", "1",
+                        "--shadow-rays", "16", "--light-sampling", estimator, "--pattern", pattern,
                         "--threads", "2"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if p.returncode != 0:
         return p, None, None
@@ -75,6 +75,13 @@ check(len(names) >= 20 and DEFECT in names, "test-hooks: test-defects lists >= 2
 _, th_plain, th_meta = render(TH, "hooks")
 check(th_plain is not None and plain is not None and np.array_equal(th_plain, plain),
       "test-hooks without a defect: the release build's pixels")
+for sc, est, pat in (("two_lights", "solid-angle", "sobol"), ("two_lights", "mis", "independent"),
+                     ("contact_fin", "cosine", "stratified"), ("cornell_box", "area", "stratified")):
+    path = os.path.join(SOURCE, "scenes", sc + ".json")
+    _, a, _ = render(REL, "rel_%s_%s" % (sc, est), scene=path, estimator=est, pattern=pat)
+    _, b, _ = render(TH, "th_%s_%s" % (sc, est), scene=path, estimator=est, pattern=pat)
+    check(a is not None and b is not None and np.array_equal(a, b),
+          "test-hooks without a defect: the release pixels (%s, %s/%s)" % (sc, est, pat))
 check(th_meta is not None and th_meta.get("test_hooks") is True and "test_defect" not in th_meta,
       "test-hooks without a defect: metadata says test_hooks, no defect")
 p, _, _ = render(TH, "bogus", "no-such-defect")

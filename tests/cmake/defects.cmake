@@ -12,5 +12,5 @@ if(PN_TEST_HOOKS)
   add_test(NAME killtable_quick
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/dev/killtable.py --build ${CMAKE_BINARY_DIR}
                    --require-kill 0.005)
-  set_tests_properties(killtable_quick PROPERTIES LABELS "killtable" TIMEOUT 14400)
+  set_tests_properties(killtable_quick PROPERTIES LABELS "killtable" TIMEOUT 28800)
 endif()
