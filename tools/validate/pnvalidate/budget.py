@@ -115,6 +115,7 @@ def get(name):
     raise ValueError(name)
 
 
+MAX_STAGES = 3         # renders of one configuration on fresh seeds until the target is resolved
 GATES_INDEPENDENT = 5  # global, block_max, block_chi2, variance (two tails)
 GATES_CORRELATED = 2   # global, block_max
 

@@ -142,23 +142,39 @@ def run_config(runner, sc, cfg, budget, outdir, keep=False):
         se = _max_stderr(rep) if rc != 2 else None
         entry["stages"].append({"shadow_rays": rays, "seeds": list(entry["seeds"]),
                                 "resolvable_bias": budget.sigmas * se if se is not None else None})
-        if two_stage and se is not None and budget.sigmas * se > budget.target_bias:
-            want = rays * (se / budget.target_stderr) ** 2 * budget.safety
+        # Further stages, each on fresh seeds, while the last does not resolve the target (at
+        # most MAX_STAGES): the count is extrapolated from the last stage's standard error with
+        # variance ~ n^-beta, beta = 1 for the second stage and, for a third, the exponent the
+        # first two measured, clamped to [0.5, 1] (a pattern whose variance fell slower than
+        # 1/n: many_lights area/grid went from 1.98 % at 16 rays to 0.71 % at 324).
+        hist = [(rays, se)]
+        while (two_stage and se is not None and budget.sigmas * se > budget.target_bias
+               and len(entry["stages"]) < bud.MAX_STAGES):
+            beta = 1.0
+            if len(hist) >= 2 and hist[-2][1] and hist[-1][1] and hist[-1][0] > hist[-2][0]:
+                beta = math.log((hist[-2][1] / hist[-1][1]) ** 2) / math.log(hist[-1][0] / hist[-2][0])
+                beta = min(1.0, max(0.5, beta))
+            cur = hist[-1][0]
+            want = cur * (se / budget.target_stderr) ** (2.0 / beta) * budget.safety
             cap = budget.max_samples / (sc.npix * k)
             entry["capped"] = want > cap
             rays2 = bud.round_for_pattern(cfg.pattern, min(want, cap))
-            if rays2 > rays:
-                if not keep:
-                    for exr in exrs:
-                        steps.remove_render(exr)
-                exrs, metas = [], []
-                entry["seeds"] = [bud.seed(budget, s) for s in range(k + 1, 2 * k + 1)]
-                entry["shadow_rays"] = rays2
-                _render_all(runner, sc, cfg, rays2, list(range(k + 1, 2 * k + 1)), cdir, exrs, metas, budget)
-                rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir)
-                se = _max_stderr(rep) if rc != 2 else None
-                entry["stages"].append({"shadow_rays": rays2, "seeds": list(entry["seeds"]),
-                                        "resolvable_bias": budget.sigmas * se if se is not None else None})
+            if rays2 <= cur:
+                break
+            if not keep:
+                for exr in exrs:
+                    steps.remove_render(exr)
+            exrs, metas = [], []
+            stage = len(entry["stages"])
+            seeds = list(range(stage * k + 1, (stage + 1) * k + 1))
+            entry["seeds"] = [bud.seed(budget, s) for s in seeds]
+            entry["shadow_rays"] = rays2
+            _render_all(runner, sc, cfg, rays2, seeds, cdir, exrs, metas, budget)
+            rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir)
+            se = _max_stderr(rep) if rc != 2 else None
+            entry["stages"].append({"shadow_rays": rays2, "seeds": list(entry["seeds"]),
+                                    "resolvable_bias": budget.sigmas * se if se is not None else None})
+            hist.append((rays2, se))
         if cfg.replicated:
             entry["seeds"] = entry["seeds"][:1]
             for st in entry["stages"]:
