@@ -15,6 +15,8 @@ static const char usage[] =
     "  compare     compare two images with calibrated statistical gates (OpenImageIO)\n"
     "  export-pov  write a scene as POV-Ray SDL (native area_light or a grid of spotlights)\n"
     "  pov         render a scene with POV-Ray, as an EXR of our layout\n"
+    "  export-cycles  write a scene as a Blender Python script for Cycles\n"
+    "  cycles      render a scene with Blender Cycles, as an EXR of our layout\n"
     "  validate    render, reference and compare: the validation report\n";
 
 typedef struct sibling { const char *name, *exe; } sibling;
@@ -23,6 +25,8 @@ static const sibling siblings[] = {
     {"compare", "penumbra-compare"},
     {"export-pov", "penumbra-export-pov"},
     {"pov", "penumbra-pov"},
+    {"export-cycles", "penumbra-export-cycles"},
+    {"cycles", "penumbra-cycles"},
     {"validate", "penumbra-validate"},
 };
 

@@ -8,7 +8,7 @@ add_executable(penumbra-export-pov export_main.c)
 target_link_libraries(penumbra-export-pov PRIVATE pn_povray)
 
 add_executable(penumbra-pov pov_run.c)
-target_link_libraries(penumbra-pov PRIVATE pn_povray PkgConfig::JANSSON)
+target_link_libraries(penumbra-pov PRIVATE pn_povray pn_peer PkgConfig::JANSSON)
 
 add_executable(penumbra-pov-mask pov_mask.c)
 target_link_libraries(penumbra-pov-mask PRIVATE pn_povray)

@@ -10,24 +10,17 @@
  * layout (exr_io.h) with the provenance as attributes, plus a JSON sidecar with the timing. */
 #define _GNU_SOURCE
 #include <errno.h>
-#include <fcntl.h>
-#include <ftw.h>
 #include <getopt.h>
 #include <jansson.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/resource.h>
-#include <sys/stat.h>
-#include <sys/time.h>
 #include <sys/wait.h>
-#include <time.h>
-#include <unistd.h>
 
 #include "atomic_file.h"
 #include "cli.h"
 #include "exr_io.h"
+#include "peer_run.h"
 #include "pov_cli.h"
 #include "pov_writer.h"
 #include "scene.h"
@@ -179,12 +172,6 @@ static int copy_pov(const run_args *a, const char *path, run_info *ri, pn_error 
 
 /* ---- running POV-Ray ------------------------------------------------------------------------ */
 
-static double now_s(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 /* The "(S seconds)" figure of the first log line containing key ("Parse Time", "Trace Time"). */
 static double log_seconds(const char *log, const char *key) {
     const char *p = strstr(log, key);
@@ -194,39 +181,6 @@ static double log_seconds(const char *log, const char *key) {
     return q && (!eol || q < eol) ? strtod(q + 1, NULL) : -1.0;
 }
 
-static char *read_text(const char *path) {
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    size_t cap = 1 << 16, len = 0, n;
-    char *s = malloc(cap + 1);
-    while (s && (n = fread(s + len, 1, cap - len, fp)) > 0) {
-        len += n;
-        if (len == cap) {
-            char *t = realloc(s, 2 * cap + 1);
-            if (!t) free(s);
-            s = t, cap *= 2;
-        }
-    }
-    fclose(fp);
-    if (s) s[len] = '\0';
-    return s;
-}
-
-/* The log line that explains a failure: the first mentioning an error, else the last one. */
-static void failure_line(const char *log, char *out, size_t size) {
-    const char *best = NULL, *last = NULL;
-    for (const char *p = log; p && *p;) {
-        const char *eol = strchr(p, '\n');
-        size_t len = eol ? (size_t)(eol - p) : strlen(p);
-        if (len > 0) last = p;
-        if (!best && len > 0 && (strstr(p, "rror") && (!eol || strstr(p, "rror") < eol))) best = p;
-        p = eol ? eol + 1 : NULL;
-    }
-    const char *l = best ? best : last;
-    size_t len = l ? strcspn(l, "\n") : 0;
-    snprintf(out, size, "%.*s", (int)(len < size ? len : size - 1), l ? l : "(no output)");
-}
-
 static int run_povray(const run_args *a, run_info *ri, pn_error *err) {
     char w[32], h[32], wt[32], log_path[PN_PATH_MAX + 16];
     snprintf(w, sizeof w, "+W%d", ri->width);
@@ -234,35 +188,20 @@ static int run_povray(const run_args *a, run_info *ri, pn_error *err) {
     snprintf(wt, sizeof wt, "+WT%d", a->threads);
     snprintf(log_path, sizeof log_path, "%s/povray.log", ri->dir);
     char *argv[] = {(char *)a->povray, "+Iscene.pov", "+Oout.exr", "+FE", w, h, "-D", "-P", "-V", "-A", wt, NULL};
-    double t0 = now_s();
-    pid_t pid = fork();
-    if (pid < 0) return pn_error_set(err, PN_EXIT_RUNTIME, "fork: %s", strerror(errno));
-    if (pid == 0) {
-        int fd = open(log_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (fd < 0 || chdir(ri->dir) || setenv("HOME", ri->dir, 1)) _exit(126);
-        dup2(fd, 1), dup2(fd, 2), close(fd);
-        int devnull = open("/dev/null", O_RDONLY);
-        if (devnull >= 0) dup2(devnull, 0), close(devnull);
-        execvp(argv[0], argv);
-        fprintf(stderr, "cannot run %s: %s\n", argv[0], strerror(errno));
-        _exit(127);
-    }
-    int status;
-    struct rusage ru;
-    while (wait4(pid, &status, 0, &ru) < 0)
-        if (errno != EINTR) return pn_error_set(err, PN_EXIT_RUNTIME, "wait: %s", strerror(errno));
-    ri->wall_s = now_s() - t0;
-    ri->cpu_s = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec + (double)ru.ru_stime.tv_sec +
-                1e-6 * (double)ru.ru_stime.tv_usec;
-    char *log = read_text(log_path);
+    pn_peer_result pr;
+    if (pn_peer_run(argv, ri->dir, log_path, true, &pr, err)) return -1;
+    int status = pr.status;
+    ri->wall_s = pr.wall_s;
+    ri->cpu_s = pr.cpu_s;
+    char *log = pn_peer_read_text(log_path);
     ri->parse_s = log ? log_seconds(log, "Parse Time") : -1.0;
     ri->trace_s = log ? log_seconds(log, "Trace Time") : -1.0;
     const char *ver = log ? strstr(log, "Ray Tracer Version ") : NULL;
     snprintf(ri->version, sizeof ri->version, "%.*s", ver ? (int)strcspn(ver + 19, " \n") : 7, ver ? ver + 19 : "unknown");
-    int ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    int ok = pn_peer_ok(&pr);
     if (!ok) {
         char why[400];
-        failure_line(log ? log : "", why, sizeof why);
+        pn_peer_failure_line(log ? log : "", why, sizeof why);
         free(log);
         if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
             return pn_error_set(err, PN_EXIT_RUNTIME, "%s", why);
@@ -324,11 +263,6 @@ static int write_exr(const run_args *a, const run_info *ri, int argc, char **arg
     return rc;
 }
 
-static int rm_entry(const char *path, const struct stat *st, int flag, struct FTW *ftw) {
-    (void)st, (void)flag, (void)ftw;
-    return remove(path);
-}
-
 int main(int argc, char **argv) {
     pn_error err = {0};
     run_args a;
@@ -343,10 +277,7 @@ int main(int argc, char **argv) {
     pn_atomic_install_signal_cleanup();
     run_info ri;
     memset(&ri, 0, sizeof ri);
-    const char *tmp = getenv("TMPDIR");
-    snprintf(ri.dir, sizeof ri.dir, "%s/penumbra-pov.XXXXXX", tmp && *tmp ? tmp : "/tmp");
-    if (!mkdtemp(ri.dir)) {
-        pn_error_set(&err, PN_EXIT_RUNTIME, "%s: cannot create: %s", ri.dir, strerror(errno));
+    if (pn_peer_mkdtemp(ri.dir, sizeof ri.dir, "penumbra-pov", &err)) {
         free(typed);
         return pn_pov_fail("pov", &err);
     }
@@ -360,7 +291,7 @@ int main(int argc, char **argv) {
     if (a.keep)
         fprintf(stderr, "penumbra pov: kept %s\n", ri.dir);
     else
-        nftw(ri.dir, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
+        pn_peer_remove_tree(ri.dir);
     free(json);
     free(typed);
     if (rc) return pn_pov_fail("pov", &err);
