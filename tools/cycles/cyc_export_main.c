@@ -11,7 +11,7 @@
 
 static const char usage[] =
     "usage: penumbra export-cycles SCENE.json -o SCENE.py [--resolution WxH] [--spp N] [--seed K]\n"
-    "           [--pattern pmj|sobol] [--quiet]\n"
+    "           [--pattern pmj|sobol] [--branch mis|nee|bsdf] [--quiet]\n"
     "Writes the scene as a Blender 3.4 Python script that builds it for Cycles, direct light only\n"
     "with an unbiased pixel-centre estimate (mapping and settings: docs/cycles.md). Run it with\n"
     "  blender -b --factory-startup --python SCENE.py -- [--out DIR] [--spp N] [--seeds K,...]\n"
@@ -20,16 +20,20 @@ static const char usage[] =
     "  --spp N           the script's default samples per pixel (default 64)\n"
     "  --seed K          the script's default seed (default 1)\n"
     "  --pattern P       Cycles sampling pattern: pmj (progressive multi-jitter, default) | sobol\n"
+    "  --branch B        sampling branches: mis (default: light and BSDF sampling, MIS-weighted),\n"
+    "                    nee (light sampling only: area lamps only), bsdf (BSDF sampling only:\n"
+    "                    emissive meshes only); for locating a bias\n"
     "  --plant-power-scale F  TEST ONLY, DELIBERATELY WRONG output: every lamp energy and\n"
     "                    emission times F (the gates must catch it)\n"
     "  --quiet           no summary line\n";
 
-enum { OPT_RES = 256, OPT_SPP, OPT_SEED, OPT_PATTERN, OPT_PLANT, OPT_QUIET };
+enum { OPT_RES = 256, OPT_SPP, OPT_SEED, OPT_PATTERN, OPT_BRANCH, OPT_PLANT, OPT_QUIET };
 
 static const struct option long_opts[] = {
     {"output", required_argument, 0, 'o'},     {"resolution", required_argument, 0, OPT_RES},
     {"spp", required_argument, 0, OPT_SPP},    {"seed", required_argument, 0, OPT_SEED},
-    {"pattern", required_argument, 0, OPT_PATTERN}, {"plant-power-scale", required_argument, 0, OPT_PLANT},
+    {"pattern", required_argument, 0, OPT_PATTERN}, {"branch", required_argument, 0, OPT_BRANCH},
+    {"plant-power-scale", required_argument, 0, OPT_PLANT},
     {"quiet", no_argument, 0, OPT_QUIET},      {"help", no_argument, 0, 'h'},
     {0, 0, 0, 0}};
 
@@ -62,9 +66,12 @@ int main(int argc, char **argv) {
             o.seed = (unsigned long)seed;
             break;
         case OPT_PATTERN:
-            if (strcmp(v, "pmj") == 0) o.pattern = "PROGRESSIVE_MULTI_JITTER";
-            else if (strcmp(v, "sobol") == 0) o.pattern = "SOBOL";
-            else rc = pn_error_set(&err, PN_EXIT_BAD_INPUT, "--pattern: unknown value '%s' (expected pmj|sobol)", v);
+            if (pn_cyc_pattern_parse(v, &o.pattern))
+                rc = pn_error_set(&err, PN_EXIT_BAD_INPUT, "--pattern: unknown value '%s' (expected pmj|sobol)", v);
+            break;
+        case OPT_BRANCH:
+            if (pn_cyc_branch_parse(v, &o.branch))
+                rc = pn_error_set(&err, PN_EXIT_BAD_INPUT, "--branch: unknown value '%s' (expected mis|nee|bsdf)", v);
             break;
         case OPT_PLANT: rc = pn_cli_double("--plant-power-scale", v, 1e-6, 1e6, &o.plant_power_scale, &err); break;
         case OPT_QUIET: quiet = true; break;

@@ -29,7 +29,8 @@
 
 static const char usage[] =
     "usage: penumbra cycles SCENE.json -o OUT.exr [--spp N] [--seed K] [--batch B] [--threads T]\n"
-    "           [--resolution WxH] [--pattern pmj|sobol] [--json OUT.json] [--blender PATH]\n"
+    "           [--resolution WxH] [--pattern pmj|sobol] [--branch mis|nee|bsdf] [--json OUT.json]\n"
+    "           [--blender PATH]\n"
     "           [--keep-temp] [--quiet]\n"
     "Renders with Blender 3.4 Cycles (the scene exported as by penumbra export-cycles; direct\n"
     "light only, unbiased pixel-centre estimate: docs/cycles.md) and writes OUT.exr (float32\n"
@@ -41,20 +42,23 @@ static const char usage[] =
     "  --threads T       Cycles render threads (default 1)\n"
     "  --resolution WxH  image size (default: the scene's film)\n"
     "  --pattern P       pmj (progressive multi-jitter, Cycles' default) | sobol\n"
+    "  --branch B        mis (default) | nee (lamps only) | bsdf (emissive meshes only): as for\n"
+    "                    penumbra export-cycles\n"
     "  --json FILE       metadata path (default: OUT.exr with extension .json)\n"
     "  --blender PATH    the Blender binary (default: $PENUMBRA_BLENDER or blender on PATH;\n"
     "                    Debian package blender)\n"
     "  --keep-temp       keep Blender's working directory (script, log, raw EXRs) and name it\n"
     "  --plant-power-scale F  TEST ONLY, DELIBERATELY WRONG: lamp energies and emission x F\n";
 
-enum { OPT_SPP = 256, OPT_SEED, OPT_BATCH, OPT_THREADS, OPT_RES, OPT_PATTERN, OPT_JSON, OPT_BLENDER, OPT_KEEP,
+enum { OPT_SPP = 256, OPT_SEED, OPT_BATCH, OPT_THREADS, OPT_RES, OPT_PATTERN, OPT_BRANCH, OPT_JSON, OPT_BLENDER, OPT_KEEP,
        OPT_PLANT, OPT_QUIET };
 
 static const struct option long_opts[] = {
     {"output", required_argument, 0, 'o'},         {"spp", required_argument, 0, OPT_SPP},
     {"seed", required_argument, 0, OPT_SEED},      {"batch", required_argument, 0, OPT_BATCH},
     {"threads", required_argument, 0, OPT_THREADS}, {"resolution", required_argument, 0, OPT_RES},
-    {"pattern", required_argument, 0, OPT_PATTERN}, {"json", required_argument, 0, OPT_JSON},
+    {"pattern", required_argument, 0, OPT_PATTERN}, {"branch", required_argument, 0, OPT_BRANCH},
+    {"json", required_argument, 0, OPT_JSON},
     {"blender", required_argument, 0, OPT_BLENDER}, {"keep-temp", no_argument, 0, OPT_KEEP},
     {"plant-power-scale", required_argument, 0, OPT_PLANT}, {"quiet", no_argument, 0, OPT_QUIET},
     {"help", no_argument, 0, 'h'},                 {0, 0, 0, 0}};
@@ -97,9 +101,12 @@ static int parse_args(int argc, char **argv, run_args *a, pn_error *err) {
         case OPT_THREADS: rc = pn_cli_int("--threads", v, 1, 512, &a->threads, err); break;
         case OPT_RES: rc = pn_cli_resolution("--resolution", v, &a->opts.width, &a->opts.height, err); break;
         case OPT_PATTERN:
-            if (strcmp(v, "pmj") == 0) a->opts.pattern = "PROGRESSIVE_MULTI_JITTER";
-            else if (strcmp(v, "sobol") == 0) a->opts.pattern = "SOBOL";
-            else rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--pattern: unknown value '%s' (expected pmj|sobol)", v);
+            if (pn_cyc_pattern_parse(v, &a->opts.pattern))
+                rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--pattern: unknown value '%s' (expected pmj|sobol)", v);
+            break;
+        case OPT_BRANCH:
+            if (pn_cyc_branch_parse(v, &a->opts.branch))
+                rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--branch: unknown value '%s' (expected mis|nee|bsdf)", v);
             break;
         case OPT_JSON: a->json = v; break;
         case OPT_BLENDER: a->blender = v; break;
@@ -283,6 +290,7 @@ static int write_outputs(const run_args *a, run_info *ri, const char *json_path,
     if (j) {
         json_object_set_new(j, "plant_power_scale", json_real(a->opts.plant_power_scale));
         json_object_set_new(j, "sampling_pattern", json_string(a->opts.pattern));
+        json_object_set_new(j, "branch", json_string(a->opts.branch));
         json_object_set_new(j, "exported",
                             json_pack("{s:I,s:I,s:I,s:I}", "lamps", (json_int_t)ri->sum.lamps, "emissive_meshes",
                                       (json_int_t)ri->sum.emissive_meshes, "meshes", (json_int_t)ri->sum.meshes,

@@ -11,16 +11,37 @@
 
 extern const char pn_cyc_driver_text[];
 
+static bool orthogonal(pn_vec3 a, pn_vec3 b) {
+    return fabs(pn_dot(a, b)) <= 1e-12 * pn_length(a) * pn_length(b);
+}
+
 void pn_cyc_opts_default(pn_cyc_opts *o) {
     memset(o, 0, sizeof *o);
     o->spp = PN_CYC_DEFAULT_SPP;
     o->seed = 1;
     o->pattern = "PROGRESSIVE_MULTI_JITTER";
+    o->branch = "mis";
     o->plant_power_scale = 1.0;
 }
 
-static bool orthogonal(pn_vec3 a, pn_vec3 b) {
-    return fabs(pn_dot(a, b)) <= 1e-12 * pn_length(a) * pn_length(b);
+int pn_cyc_branch_parse(const char *s, const char **out) {
+    static const char *names[] = {"mis", "nee", "bsdf"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; ++i)
+        if (strcmp(s, names[i]) == 0) return *out = names[i], 0;
+    return -1;
+}
+
+int pn_cyc_pattern_parse(const char *s, const char **out) {
+    if (strcmp(s, "pmj") == 0) return *out = "PROGRESSIVE_MULTI_JITTER", 0;
+    if (strcmp(s, "sobol") == 0) return *out = "SOBOL", 0;
+    return -1;
+}
+
+/* A light becomes an area lamp (else an emissive mesh). */
+static bool is_lamp(const pn_light *l) {
+    const pn_geometry *g = &l->geom;
+    return g->type == PN_SHAPE_DISK ||
+           (g->type == PN_SHAPE_PARALLELOGRAM && orthogonal(g->u.parallelogram.edge1, g->u.parallelogram.edge2));
 }
 
 int pn_cyc_check(const pn_scene *s, const pn_cyc_opts *o, pn_error *err) {
@@ -45,7 +66,17 @@ int pn_cyc_check(const pn_scene *s, const pn_cyc_opts *o, pn_error *err) {
                                 "%s: lights[%zu].emission: not expressible by Cycles: isotropic emission (radiance "
                                 "L / |cos|) is not what Cycles lamps emit (constant radiance)",
                                 f, i);
-        if ((l->geom.type == PN_SHAPE_DISK || l->geom.type == PN_SHAPE_PARALLELOGRAM) && l->two_sided &&
+        if (strcmp(o->branch, "nee") == 0 && !is_lamp(l))
+            return pn_error_set(err, PN_EXIT_BAD_INPUT,
+                                "%s: lights[%zu]: --branch nee: an emissive mesh has no light-sampling-only mode in "
+                                "Cycles 3.4 (only area lamps have)",
+                                f, i);
+        if (strcmp(o->branch, "bsdf") == 0 && is_lamp(l))
+            return pn_error_set(err, PN_EXIT_BAD_INPUT,
+                                "%s: lights[%zu]: --branch bsdf: an area lamp cannot be BSDF-sampled only in Cycles "
+                                "3.4 (only emissive meshes can)",
+                                f, i);
+        if (is_lamp(l) && l->two_sided &&
             l->visible_to_camera)
             return pn_error_set(err, PN_EXIT_BAD_INPUT,
                                 "%s: lights[%zu]: not expressible by Cycles: a two-sided lamp seen by the camera "
@@ -119,7 +150,7 @@ static json_t *lamp(const char *shape, double sx, double sy, double area, pn_vec
 static int add_light(json_t *lamps, json_t *meshes, const pn_light *l, double scale, pn_cyc_summary *sum) {
     const pn_geometry *g = &l->geom;
     int sides = l->two_sided ? 2 : 1;
-    if (g->type == PN_SHAPE_PARALLELOGRAM && orthogonal(g->u.parallelogram.edge1, g->u.parallelogram.edge2)) {
+    if (is_lamp(l) && g->type == PN_SHAPE_PARALLELOGRAM) {
         pn_vec3 a = g->u.parallelogram.edge1, b = g->u.parallelogram.edge2;
         pn_vec3 c = pn_add(g->u.parallelogram.origin, pn_scale(pn_add(a, b), 0.5));
         pn_vec3 front = pn_normalize(pn_cross(a, b)), x = pn_normalize(a);
@@ -198,9 +229,9 @@ int pn_cyc_write(FILE *fp, const pn_scene *s, const pn_cyc_opts *o, pn_cyc_summa
         sum->meshes++;
     }
     for (size_t i = 0; i < s->nlights; ++i) add_light(lamps, meshes, &s->lights[i], o->plant_power_scale, sum);
-    json_t *settings = json_pack("{s:i,s:I,s:s,s:i,s:f}", "samples", o->spp, "seed", (json_int_t)o->seed,
+    json_t *settings = json_pack("{s:i,s:I,s:s,s:i,s:f,s:s}", "samples", o->spp, "seed", (json_int_t)o->seed,
                                  "sampling_pattern", o->pattern, "transparent_max_bounces", 8,
-                                 "plant_power_scale", o->plant_power_scale);
+                                 "plant_power_scale", o->plant_power_scale, "branch", o->branch);
     json_t *doc = json_pack("{s:s,s:s,s:[i,i],s:o,s:o,s:o,s:o,s:o}", "format", "penumbra-cycles/1", "scene_hash",
                             s->hash, "film", w, h, "camera", camera(s, w, h), "materials", mats, "meshes", meshes,
                             "lamps", lamps, "settings", settings);

@@ -29,10 +29,17 @@ typedef struct pn_cyc_opts {
     int spp;             /* default samples the script renders with (its --spp overrides) */
     unsigned long seed;  /* default seed of the script */
     const char *pattern; /* Cycles sampling_pattern: PROGRESSIVE_MULTI_JITTER (default) or SOBOL */
+    const char *branch;  /* sampling branches: "mis" (default: light sampling and BSDF sampling with
+                            MIS), "nee" (light sampling only; lamps only), "bsdf" (BSDF sampling only;
+                            emissive meshes only) */
     double plant_power_scale; /* TEST ONLY: every lamp energy and emission times this (1: none) */
 } pn_cyc_opts;
 
 void pn_cyc_opts_default(pn_cyc_opts *o);
+
+/* Option values: --branch mis|nee|bsdf and --pattern pmj|sobol (0, or -1 when unknown). */
+int pn_cyc_branch_parse(const char *s, const char **out);
+int pn_cyc_pattern_parse(const char *s, const char **out);
 
 /* What was written. */
 typedef struct pn_cyc_summary {

@@ -68,7 +68,7 @@ def pn_diffuse(rgb, name):
     return mat
 
 
-def pn_emitter(rgb, one_sided, name):
+def pn_emitter(rgb, one_sided, name, sample_as_light):
     """Emission of radiance rgb; one-sided: strength x (1 - Backfacing)."""
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
@@ -86,7 +86,7 @@ def pn_emitter(rgb, one_sided, name):
         nt.links.new(inv.outputs["Value"], em.inputs["Strength"])
     out = nt.nodes.new("ShaderNodeOutputMaterial")
     nt.links.new(em.outputs["Emission"], out.inputs["Surface"])
-    mat.cycles.sample_as_light = True
+    mat.cycles.sample_as_light = sample_as_light  # False: BSDF sampling only (branch bsdf)
     return mat
 
 
@@ -104,7 +104,8 @@ def pn_build(scene):
             me.materials.append(mats[m["material"]])
         else:
             e = m["emission"]
-            me.materials.append(pn_emitter(e["radiance"], not e["two_sided"], "pn_emission_%d" % i))
+            me.materials.append(pn_emitter(e["radiance"], not e["two_sided"], "pn_emission_%d" % i,
+                                           PN_SCENE["settings"]["branch"] != "bsdf"))
         ob = bpy.data.objects.new("pn_mesh_%d" % i, me)
         ob.visible_camera = m["visible_to_camera"]
         coll.objects.link(ob)
@@ -118,7 +119,7 @@ def pn_build(scene):
         lt.spread = math.pi  # 180 deg: smaller values add an angular falloff
         lt.use_shadow = True
         lt.cycles.cast_shadow = True
-        lt.cycles.use_multiple_importance_sampling = True
+        lt.cycles.use_multiple_importance_sampling = PN_SCENE["settings"]["branch"] != "nee"
         lt.cycles.is_portal = False
         lt.cycles.max_bounces = 1024
         ob = bpy.data.objects.new("pn_lamp_%d" % i, lt)
@@ -255,6 +256,8 @@ def pn_readback(scene):
                      "use_mis": o.data.cycles.use_multiple_importance_sampling,
                      "visible_camera": o.visible_camera,
                      "matrix_world": [list(row) for row in o.matrix_world]} for o in lamps]
+    out["emission_sample_as_light"] = [m.cycles.sample_as_light for m in bpy.data.materials
+                                       if m.name.startswith("pn_emission_")]
     out["world_strength"] = scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value
     return out
 

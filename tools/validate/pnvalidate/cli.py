@@ -4,11 +4,12 @@ import os
 import sys
 
 from . import budget as bud
+from . import peers
 from .runner import BadInput, StepError
 
 USAGE = """usage: penumbra validate [SCENES...] --out DIR [--budget quick|full] [--jobs N] [--threads T]
                          [--estimators LIST] [--patterns LIST] [--skip PARTS] [--resolution WxH]
-                         [--cache DIR] [--keep-renders] [--quiet]
+                         [--cache DIR] [--keep-renders] [--peers LIST] [--quiet]
        penumbra validate --image THEIRS.exr [--image ...] --scene SCENE.json --out DIR [options]
 Renders every canonical scene (default: all in scenes/ except bench_heavy) with every estimator
 x pattern of the budget, gates each against the analytic reference with penumbra compare, runs
@@ -26,6 +27,8 @@ estimator and gate); 2: bad input.
   --resolution WxH  render and reference size (default: each scene's film)
   --cache DIR       reference cache (default: DIR/../.penumbra-cache)
   --keep-renders    keep the rendered EXR files (default: removed once measured)
+  --peers LIST      established renderers to gate: povray, cycles (comma-separated), or none
+                    (default: every installed peer); see docs/cycles.md
   --image FILE      external-image mode: another renderer's image (repeat for several)
   --scene FILE      the scene the --image files show
   --quiet           no progress lines (the summary and the report path are still printed)
@@ -91,6 +94,7 @@ def parse(argv):
     p.add_argument("--image", action="append", default=[])
     p.add_argument("--scene")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--peers")  # peers.py
     p.add_argument("--help", "-h", action="store_true")
     a = p.parse_args(argv)
     if a.help:
@@ -103,6 +107,10 @@ def parse(argv):
     a.patterns = _list(a.patterns, bud.PATTERNS, "--patterns") if a.patterns else None
     a.skip = set(_list(a.skip, SKIPPABLE, "--skip"))
     a.resolution = _res(a.resolution) if a.resolution else None
+    try:  # peers.py: None = every installed peer
+        a.peers = peers.parse(a.peers)
+    except ValueError as e:
+        raise Usage(str(e))
     if a.image and not a.scene:
         raise Usage("--image needs --scene SCENE.json (the scene the image shows)")
     if a.scene and not a.image:

@@ -5,6 +5,7 @@ relative paths.
 import html
 import os
 
+from . import peers
 from .runner import write_text
 
 CSS = """
@@ -61,6 +62,7 @@ def write(report, path):
         parts += _experiment(report["experiment"])
     for s in report["scenes"]:
         parts += _scene(s, report)
+    parts += peers.html(report, e, pct, num, img, status)  # peers.py hook
     if report.get("external"):
         parts += _external(report["external"])
     parts += _definitions(report)

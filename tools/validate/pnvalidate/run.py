@@ -12,7 +12,7 @@ import sys
 import time
 
 from . import budget as bud
-from . import convergence, experiment, external, plots, povcheck, report_html, steps
+from . import convergence, experiment, external, peers, plots, povcheck, report_html, steps
 from .matrix import SceneRun, pilot, run_config
 from .runner import BadInput, Runner, parallel, write_json
 
@@ -151,7 +151,10 @@ def _canonical(args, runner, cache, budget, source_dir, out, report):
             report["notes"].append("experiment not run: no reference: %s" % ref["message"])
     # 5. POV-Ray cross-check
     pov = {}
-    if "povray" in args.skip:
+    run_pov, pov_note = peers.selected(getattr(args, "peers", None), "povray", None)  # peers.py hook
+    if not run_pov:
+        report["notes"].append(pov_note)
+    elif "povray" in args.skip:
         report["notes"].append("POV-Ray cross-check skipped (--skip povray)")
     else:
         why = povcheck.unavailable_reason(runner, source_dir)
@@ -161,9 +164,26 @@ def _canonical(args, runner, cache, budget, source_dir, out, report):
             runner.expect_steps(len(povcheck.FORMS) * len(scs))
             pres = parallel(args.jobs, lambda sc: povcheck.run(runner, sc, source_dir, out), scs)
             pov = {sc.name: r for sc, r in zip(scs, pres)}
+    cyc = _peer_cycles(args, runner, scs, budget, out, report)  # peers.py hook
     for sc in scs:
         report["scenes"].append(_scene_entry(sc, sorted(by_scene[sc.name], key=lambda r: order[r["id"]]),
                                              conv.get(sc.name), pov.get(sc.name), out))
+        if sc.name in cyc:
+            report["scenes"][-1]["cycles"] = cyc[sc.name]
+    report["peers"] = {"requested": getattr(args, "peers", None), "table": peers.table(report)}
+
+
+def _peer_cycles(args, runner, scs, budget, out, report):
+    """6. Blender Cycles as a peer (peers.py); {scene name: report section}."""
+    run_cyc, note = peers.selected(getattr(args, "peers", None), "cycles", peers.cycles_unavailable(runner))
+    if not run_cyc:
+        report["notes"].append(note)
+        if getattr(args, "peers", None) and "cycles" in args.peers:
+            raise BadInput(note + " (asked for by --peers)")
+        return {}
+    runner.expect_steps(len(scs))
+    res = parallel(args.jobs, lambda sc: peers.run_cycles(runner, sc, budget, out, len(scs), args.keep_renders), scs)
+    return {sc.name: r for sc, r in zip(scs, res)}
 
 
 def _scene_entry(sc, configs, series, pov, out):
@@ -210,6 +230,7 @@ def _verdict(report):
                 fails.append({"scene": s["name"], "estimator": "povray-" + chk["form"], "pattern": None,
                               "fixed_pattern": False, "gates": chk["failed_gates"] or ["run"],
                               "detail": chk.get("error") or _detail(chk)})
+    fails += peers.failures(report)  # peers.py hook
     x = report.get("external")
     if x:
         for c in x["checks"]:
