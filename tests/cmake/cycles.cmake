@@ -41,3 +41,6 @@ foreach(s soft_shadow disk_triangle triangle_square two_lights large_light_near 
   pn_cyc_test(cycles_scene_${s} case ARGS --scene ${PROJECT_SOURCE_DIR}/scenes/${s}.json --res 64 --spp 64
               LABELS cycles-full TIMEOUT 900)
 endforeach()
+
+# penumbra validate --peers cycles: the peer table, and the planted 1 % lamp-power error caught.
+pn_cyc_test(cycles_validate validate ARGS --scene ${PROJECT_SOURCE_DIR}/scenes/soft_shadow.json --res 32)

@@ -13,6 +13,9 @@
       Camera-visible emitters of radiance 1 read exactly what the exact reference reads (1 on
       their front sides, 0 from behind): colour management, film exposure, lamp units, pixel
       centres.
+  cycles_test.py validate --bin DIR --work DIR --scene S.json --res N
+      penumbra validate --peers cycles passes on the scene, and fails naming Cycles with a
+      planted 1 % lamp-power error.
   cycles_test.py case --bin DIR --work DIR --scene S.json --res N --spp N [--batch K] [--seed S]
                       [--plant F --expect-fail GATE[,GATE]]
       K Cycles renders (one Blender process) gated against the analytic reference with batch
@@ -287,9 +290,46 @@ def cmd_case(a):
     return 1
 
 
+def cmd_validate(a):
+    """penumbra validate --peers cycles on a scene at 32x32: passes as it is, and fails naming Cycles
+    with a planted 1 % lamp-power error (PENUMBRA_CYCLES_PLANT_POWER, test only)."""
+    if not P.have_blender():
+        return P.missing_blender("cycles_validate")
+    c = []
+    for plant in (None, "1.01"):
+        out = os.path.join(a.work, "plant" if plant else "clean")
+        shutil.rmtree(out, ignore_errors=True)
+        env = dict(os.environ)
+        env.pop("PENUMBRA_CYCLES_PLANT_POWER", None)
+        if plant:
+            env["PENUMBRA_CYCLES_PLANT_POWER"] = plant
+        cmd = [P.exe(a.bin, "penumbra"), "validate", a.scene, "--out", out, "--resolution", "%dx%d" % (a.res, a.res),
+               "--estimators", "area", "--patterns", "independent", "--skip", "experiment,convergence",
+               "--peers", "cycles", "--jobs", "1", "--threads", "1", "--quiet"]
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        print(p.stdout.strip())
+        rep = P.load_json(os.path.join(out, "report.json")) if os.path.exists(os.path.join(out, "report.json")) else {}
+        rows = [r for r in rep.get("peers", {}).get("table", []) if r["peer"] == "cycles"]
+        with open(os.path.join(out, "report.html")) if os.path.exists(os.path.join(out, "report.html")) else open(os.devnull) as f:
+            html = f.read()
+        if plant:
+            check("planted x1.01: validate exits 1 (got %d)" % p.returncode, p.returncode == 1, c)
+            check("planted: the failure names cycles", any(f["estimator"] == "cycles" for f in rep.get("failures", [])), c)
+            check("planted: the peer row reads about +1 %%: %s" % (rows[0]["relative_bias"] if rows else None),
+                  rows and rows[0]["verdict"] == "fail" and abs(rows[0]["relative_bias"] - 0.01) < 0.002, c)
+        else:
+            check("clean: validate exits 0 (got %d)" % p.returncode, p.returncode == 0, c)
+            check("clean: one cycles row, pass, with strip and seconds",
+                  len(rows) == 1 and rows[0]["verdict"] == "pass" and rows[0]["strip"] and rows[0]["seconds"] > 0, c)
+            check("clean: report.html has the peer table", 'id="peers"' in html, c)
+    bad = c.count(False)
+    print("%d of %d checks failed%s" % (bad, len(c), "" if bad else " (all ok)"))
+    return 1 if bad else 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("what", choices=["export", "cli", "emitters", "case"])
+    ap.add_argument("what", choices=["export", "cli", "emitters", "case", "validate"])
     ap.add_argument("--bin", required=True)
     ap.add_argument("--work", required=True)
     ap.add_argument("--scene")
@@ -301,7 +341,8 @@ def main():
     ap.add_argument("--expect-fail")
     a = ap.parse_args()
     try:
-        return {"export": cmd_export, "cli": cmd_cli, "emitters": cmd_emitters, "case": cmd_case}[a.what](a)
+        return {"export": cmd_export, "cli": cmd_cli, "emitters": cmd_emitters, "case": cmd_case,
+                "validate": cmd_validate}[a.what](a)
     except P.StepError as e:
         print("step failed: %s" % e)
         return 1

@@ -82,12 +82,12 @@ def expressible(runner, sc):
     """(True, None) or (False, export-cycles' one-line reason)."""
     py = os.path.join(sc.dir, "cycles", "scene.py")
     os.makedirs(os.path.dirname(py), exist_ok=True)
-    rc, _, err, _ = runner.run([runner.exe("penumbra-export-cycles"), sc.path, "-o", py, "--quiet"],
-                               expect=(0, 2))
+    rc, _, err, _ = runner.run([runner.exe("penumbra-export-cycles"), sc.path, "-o", py], expect=(0, 2))
+    msg = err.strip().splitlines()[-1] if err.strip() else ""
     if rc == 2:
-        msg = err.strip().splitlines()[-1] if err.strip() else "refused"
-        return False, msg.split("not expressible by Cycles: ", 1)[-1]
-    return True, None
+        return False, msg.split("not expressible by Cycles: ", 1)[-1] or "refused"
+    # "penumbra export-cycles: wrote X (1 area lamps, 0 emissive meshes, 2 meshes, 4 triangles)"
+    return True, msg[msg.find("(") + 1:msg.rfind(")")] if "(" in msg else None
 
 
 def _stage(runner, sc, spp, seed0, k, cdir, tag, alpha_opts):
@@ -130,6 +130,7 @@ def run_cycles(runner, sc, budget, outdir, n_checks, keep=False):
     try:
         ok, why = expressible(runner, sc)
         entry["expressible"] = ok
+        entry["exported"] = why if ok else None
         if not ok:
             entry["status"] = "not expressible"
             entry["reason"] = why
@@ -224,7 +225,8 @@ def table(report):
                     note = (note + "; " if note else "") + "pilot batch (seeds %d-%d, %d spp): %+.3g%% +- %.2g%%" % (
                         c["stages"][0]["seeds"][0], c["stages"][0]["seeds"][-1], c["stages"][0]["spp"],
                         100 * p0["relative"], 100 * p0["stderr"])
-            rows.append({"scene": s["name"], "peer": "cycles", "light_types": types,
+            rows.append({"scene": s["name"], "peer": "cycles",
+                         "light_types": types + (" (Cycles: %s)" % c["exported"] if c.get("exported") else ""),
                          "relative_bias": b.get("relative"), "stderr": b.get("stderr"), "z": b.get("z"),
                          "verdict": c["status"], "seconds": c.get("seconds"), "strip": c.get("strip"),
                          "kind": "statistical (batch means over %d seeds)" % c.get("renders", 0)
@@ -247,6 +249,21 @@ def failures(report):
                                                   "-" if g["limit"] is None else "%.4g" % g["limit"])
                             for g in c["gates"] if not g["passed"])})
     return out
+
+
+def console(report):
+    """The peer table's lines for the console summary."""
+    lines = []
+    for r in (report.get("peers") or {}).get("table") or []:
+        if r["relative_bias"] is None:
+            lines.append("  %-16s %-28s %s%s" % (r["scene"], r["peer"], r["verdict"],
+                                                ": " + r["note"] if r.get("note") else ""))
+        else:
+            lines.append("  %-16s %-28s %-5s bias %+.3f%%%s%s" % (
+                r["scene"], r["peer"], r["verdict"], 100 * r["relative_bias"],
+                " +- %.3f%%" % (100 * r["stderr"]) if r.get("stderr") is not None else "",
+                " (z %.2f)" % r["z"] if r.get("z") is not None else ""))
+    return lines
 
 
 def html(report, e, pct, num, img, status):

@@ -316,6 +316,7 @@ def _console(report, out, quiet):
                                                         _pct(b.get("stderr")).lstrip("+")))
         if x["note"]:
             lines.append("note: " + x["note"])
+    lines += peers.console(report)  # peers.py hook
     r = report["resolution"]
     if r["worst"] is not None:
         lines.append("smallest resolvable global bias (5 x relative stderr): %.3f%% worst, target %.2f%%: %s"
