@@ -94,7 +94,8 @@ def case_quick(b, src, work):
 
 
 PLANT_ARGS = ["soft_shadow", "--budget", "quick", "--estimators", "area,solid-angle",
-              "--patterns", "independent,stratified", "--skip", "experiment,convergence,povray", "--quiet"]
+              "--patterns", "independent,stratified", "--skip", "experiment,convergence,povray", "--peers", "none",
+              "--quiet"]
 
 
 def failing_lines(so):

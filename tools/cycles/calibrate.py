@@ -3,7 +3,7 @@
 on disjoint seed batches, per scene and sampling branch.
 
   calibrate.py --bin build/bin --work DIR [--res 32] [--spp 64] [--batch 8] [--batches 2]
-               [--branch mis|nee|bsdf] [--markdown] SCENE.json ...
+               [--branch mis|nee|bsdf] [--set GROUP.KEY=VALUE ...] [--markdown] SCENE.json ...
 
 For each scene: `penumbra reference` once, then B batches of K seeds (batch b has seeds
 b K + 1 .. (b + 1) K, one Blender process each), each gated with
@@ -29,6 +29,7 @@ def main():
     ap.add_argument("--batches", type=int, default=2)
     ap.add_argument("--branch", default="mis")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--set", action="append", default=[], help="a Cycles setting changed (penumbra cycles --set)")
     ap.add_argument("scenes", nargs="+")
     a = ap.parse_args()
     if not P.have_blender():
@@ -39,14 +40,15 @@ def main():
         print("|---|---|---|---|---|---|---|---|")
     for scene in a.scenes:
         name = os.path.splitext(os.path.basename(scene))[0]
-        work = os.path.join(a.work, name + "_" + a.branch)
+        tag = a.branch + ("" if not a.set else " " + " ".join(a.set))
+        work = os.path.join(a.work, name + "_" + a.branch + "".join("_" + x.replace("=", "-").replace("'", "") for x in a.set))
         os.makedirs(work, exist_ok=True)
         ref = P.reference(a.bin, scene, os.path.join(work, "ref.exr"), a.res)
         num = den = 0.0
         for b in range(a.batches):
             seed = b * a.batch + 1
             exrs, meta = P.cycles_batch(a.bin, scene, os.path.join(work, "b%d.exr" % b), a.spp, seed, a.batch,
-                                        a.res, extra=["--branch", a.branch])
+                                        a.res, extra=["--branch", a.branch] + sum((["--set", x] for x in a.set), []))
             rc, rep = P.compare_batch(a.bin, ref, exrs, os.path.join(work, "b%d_compare.json" % b),
                                       os.path.join(work, "b%d_strip.png" % b))
             bias, se, z = P.worst_channel(rep)
@@ -55,7 +57,7 @@ def main():
             if se:
                 num += bias / se ** 2
                 den += 1 / se ** 2
-            row = (name, a.branch, a.spp, "%d-%d" % (seed, seed + a.batch - 1), bias, se, z, rc == 0,
+            row = (name, tag, a.spp, "%d-%d" % (seed, seed + a.batch - 1), bias, se, z, rc == 0,
                    meta["process_wall_s"])
             if a.markdown:
                 print("| %s | %s | %d | %s | %+.2e +- %.1e | %+.2f | %s | %.1f |" % row)
@@ -66,7 +68,7 @@ def main():
         if den > 0:
             m, s = num / den, den ** -0.5
             line = "%s: mean over %d batches %+.3e +- %.2e (%.1f sigma)" % (name, a.batches, m, s, m / s)
-            print(("| %s | %s | %d | all | **%+.2e +- %.1e** | %+.1f | | |" % (name, a.branch, a.spp, m, s, m / s))
+            print(("| %s | %s | %d | all | **%+.2e +- %.1e** | %+.1f | | |" % (name, tag, a.spp, m, s, m / s))
                   if a.markdown else line)
     return 0
 

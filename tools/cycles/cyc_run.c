@@ -48,10 +48,14 @@ static const char usage[] =
     "  --blender PATH    the Blender binary (default: $PENUMBRA_BLENDER or blender on PATH;\n"
     "                    Debian package blender)\n"
     "  --keep-temp       keep Blender's working directory (script, log, raw EXRs) and name it\n"
+    "  --set GROUP.KEY=V one Cycles setting changed after the peer's own (GROUP: cycles, render,\n"
+    "                    view_settings, lamps; V a Python literal), to measure what a setting\n"
+    "                    does; recorded in the JSON (overrides) and the EXR; repeatable\n"
     "  --plant-power-scale F  TEST ONLY, DELIBERATELY WRONG: lamp energies and emission x F\n";
 
 enum { OPT_SPP = 256, OPT_SEED, OPT_BATCH, OPT_THREADS, OPT_RES, OPT_PATTERN, OPT_BRANCH, OPT_JSON, OPT_BLENDER, OPT_KEEP,
-       OPT_PLANT, OPT_QUIET };
+       OPT_PLANT, OPT_SET, OPT_QUIET };
+#define PN_CYC_MAX_SET 16
 
 static const struct option long_opts[] = {
     {"output", required_argument, 0, 'o'},         {"spp", required_argument, 0, OPT_SPP},
@@ -60,13 +64,15 @@ static const struct option long_opts[] = {
     {"pattern", required_argument, 0, OPT_PATTERN}, {"branch", required_argument, 0, OPT_BRANCH},
     {"json", required_argument, 0, OPT_JSON},
     {"blender", required_argument, 0, OPT_BLENDER}, {"keep-temp", no_argument, 0, OPT_KEEP},
-    {"plant-power-scale", required_argument, 0, OPT_PLANT}, {"quiet", no_argument, 0, OPT_QUIET},
+    {"plant-power-scale", required_argument, 0, OPT_PLANT}, {"set", required_argument, 0, OPT_SET},
+    {"quiet", no_argument, 0, OPT_QUIET},
     {"help", no_argument, 0, 'h'},                 {0, 0, 0, 0}};
 
 typedef struct run_args {
     const char *scene, *out, *json, *blender;
     pn_cyc_opts opts;
-    int batch, threads;
+    int batch, threads, nset;
+    const char *set[PN_CYC_MAX_SET];
     bool keep, quiet;
 } run_args;
 
@@ -112,6 +118,14 @@ static int parse_args(int argc, char **argv, run_args *a, pn_error *err) {
         case OPT_BLENDER: a->blender = v; break;
         case OPT_KEEP: a->keep = true; break;
         case OPT_PLANT: rc = pn_cli_double("--plant-power-scale", v, 1e-6, 1e6, &a->opts.plant_power_scale, err); break;
+        case OPT_SET:
+            if (a->nset == PN_CYC_MAX_SET)
+                rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--set: at most %d", PN_CYC_MAX_SET);
+            else if (!strchr(v, '=') || !strchr(v, '.') || strchr(v, '.') > strchr(v, '='))
+                rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--set: expected GROUP.KEY=VALUE, got '%s'", v);
+            else
+                a->set[a->nset++] = v;
+            break;
         case OPT_QUIET: a->quiet = true; break;
         case 'h': fputs(usage, stdout); return 1;
         case ':': return pn_error_set(err, PN_EXIT_BAD_INPUT, "option '%s' needs a value", argv[optind - 1]);
@@ -167,8 +181,12 @@ static int run_blender(const run_args *a, run_info *ri, pn_error *err) {
     seeds[0] = '\0';
     for (int i = 0; i < a->batch; ++i)
         snprintf(seeds + strlen(seeds), sizeof seeds - strlen(seeds), "%s%lu", i ? "," : "", a->opts.seed + (unsigned long)i);
-    char *argv[] = {(char *)a->blender, "-b", "--factory-startup", "--python", script, "--", "--out", outdir,
-                    "--spp", spp, "--seeds", seeds, "--threads", threads, "--resolution", res, NULL};
+    char *argv[24 + 2 * PN_CYC_MAX_SET] = {(char *)a->blender, "-b", "--factory-startup", "--python", script, "--",
+                                           "--out", outdir, "--spp", spp, "--seeds", seeds, "--threads", threads,
+                                           "--resolution", res};
+    int n = 16;
+    for (int i = 0; i < a->nset; ++i) argv[n++] = "--set", argv[n++] = (char *)a->set[i];
+    argv[n] = NULL;
     if (pn_peer_run(argv, ri->dir, log_path, true, &ri->proc, err)) return -1;
     char *log = pn_peer_read_text(log_path);
     if (!pn_peer_ok(&ri->proc)) {
@@ -230,7 +248,9 @@ static int write_outputs(const run_args *a, run_info *ri, const char *json_path,
     if (!outs || !paths) return free(outs), free(paths), pn_error_set(err, PN_EXIT_RUNTIME, "out of memory");
     for (int i = 0; i <= a->batch; ++i) outs[i].slot = -1;
     int rc = 0;
-    char cmdline[4096], spp[32], seedtxt[32], version[64], plant[32];
+    char cmdline[4096], spp[32], seedtxt[32], version[64], plant[32], overrides[2048] = "";
+    for (int i = 0; i < a->nset; ++i)
+        snprintf(overrides + strlen(overrides), sizeof overrides - strlen(overrides), "%s%s", i ? " " : "", a->set[i]);
     command_line(argc, argv, cmdline, sizeof cmdline);
     snprintf(spp, sizeof spp, "%d", a->opts.spp);
     snprintf(version, sizeof version, "%s", json_string_value(json_object_get(ri->meta, "blender_version")) ?: "unknown");
@@ -260,7 +280,7 @@ static int write_outputs(const run_args *a, run_info *ri, const char *json_path,
         pn_exr_attr attrs[] = {{"penumbra:scene_hash", ri->hash},      {"penumbra:command", cmdline},
                                {"penumbra:renderer", "blender-cycles"}, {"penumbra:blender_version", version},
                                {"penumbra:cycles_spp", spp},           {"penumbra:seed", seedtxt},
-                               {"penumbra:plant_power_scale", plant}};
+                               {"penumbra:cycles_overrides", overrides}, {"penumbra:plant_power_scale", plant}};
         size_t nattrs = sizeof attrs / sizeof attrs[0] - (a->opts.plant_power_scale == 1.0 ? 1 : 0);
         if (pn_atomic_begin(&outs[i], paths[i], err)) {
             pn_image_free(&img);
@@ -291,6 +311,7 @@ static int write_outputs(const run_args *a, run_info *ri, const char *json_path,
         json_object_set_new(j, "plant_power_scale", json_real(a->opts.plant_power_scale));
         json_object_set_new(j, "sampling_pattern", json_string(a->opts.pattern));
         json_object_set_new(j, "branch", json_string(a->opts.branch));
+        json_object_set_new(j, "overrides", json_deep_copy(json_object_get(ri->meta, "overrides")));
         json_object_set_new(j, "exported",
                             json_pack("{s:I,s:I,s:I,s:I}", "lamps", (json_int_t)ri->sum.lamps, "emissive_meshes",
                                       (json_int_t)ri->sum.emissive_meshes, "meshes", (json_int_t)ri->sum.meshes,

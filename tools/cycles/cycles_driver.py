@@ -19,7 +19,7 @@ def pn_args():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     a = {"out": os.path.join(os.path.dirname(os.path.abspath(__file__)), "cycles-out"),
          "spp": PN_SCENE["settings"]["samples"], "seeds": [PN_SCENE["settings"]["seed"]],
-         "threads": 1, "width": PN_SCENE["film"][0], "height": PN_SCENE["film"][1]}
+         "threads": 1, "width": PN_SCENE["film"][0], "height": PN_SCENE["film"][1], "set": []}
     i = 0
     while i < len(argv):
         k, v = argv[i], argv[i + 1] if i + 1 < len(argv) else None
@@ -33,6 +33,8 @@ def pn_args():
             a["seeds"] = [int(s) for s in v.split(",")]
         elif k == "--threads":
             a["threads"] = int(v)
+        elif k == "--set":
+            a["set"].append(v)
         elif k == "--resolution":
             a["width"], a["height"] = (int(t) for t in v.lower().split("x"))
         else:
@@ -262,6 +264,25 @@ def pn_readback(scene):
     return out
 
 
+def pn_override(scene, spec):
+    """--set GROUP.KEY=VALUE (cycles., render., view_settings., lamps.): one setting changed
+    after pn_settings, to measure what it does (docs/cycles.md)."""
+    import ast
+    key, _, text = spec.partition("=")
+    group, _, name = key.partition(".")
+    value = ast.literal_eval(text)
+    if group == "lamps":
+        targets = [o.data.cycles if name == "use_multiple_importance_sampling" else o.data
+                   for o in scene.objects if o.type == "LIGHT"]
+    else:
+        targets = [{"cycles": scene.cycles, "render": scene.render,
+                    "view_settings": scene.view_settings}[group]]
+    for t in targets:
+        if not hasattr(t, name):
+            raise ValueError("--set %s: no such setting" % key)
+        setattr(t, name, value)
+
+
 def pn_main():
     t_start = time.time()
     a = pn_args()
@@ -269,6 +290,8 @@ def pn_main():
     scene = bpy.context.scene
     pn_build(scene)
     pn_settings(scene, a)
+    for spec in a["set"]:
+        pn_override(scene, spec)
     t_built = time.time()
     renders = []
     for seed in a["seeds"]:
@@ -280,7 +303,7 @@ def pn_main():
         renders.append({"seed": seed, "file": path, "render_s": time.time() - t0})
     meta = {"blender_version": bpy.app.version_string, "cycles_settings": pn_readback(scene),
             "spp": a["spp"], "threads": a["threads"], "width": a["width"], "height": a["height"],
-            "renders": renders, "build_s": t_built - t_start,
+            "overrides": a["set"], "renders": renders, "build_s": t_built - t_start,
             "render_s": sum(x["render_s"] for x in renders)}
     tmp = os.path.join(a["out"], "meta.json.tmp")
     with open(tmp, "w") as fp:
