@@ -33,14 +33,24 @@ pn_cyc_test(cycles_plant_power case
                  --plant 1.01 --expect-fail global)
 
 # cycles-full: the other light types' closed forms and the canonical scenes at 64x64.
-foreach(t disk triangle skewed)
+foreach(t disk triangle)
   pn_cyc_test(cycles_calib_${t} case ARGS --scene ${PN_CYC_T}/calib_${t}.json --res 32 --spp 16
               LABELS cycles-full)
 endforeach()
-foreach(s soft_shadow disk_triangle triangle_square two_lights large_light_near cornell_box blinds)
+foreach(s soft_shadow disk_triangle triangle_square two_lights large_light_near blinds)
   pn_cyc_test(cycles_scene_${s} case ARGS --scene ${PROJECT_SOURCE_DIR}/scenes/${s}.json --res 64 --spp 64
               LABELS cycles-full TIMEOUT 900)
 endforeach()
+# Findings (docs/cycles.md): Cycles' deviations from the exact reference, which these tests keep
+# showing (each passes only while the named gates fail). An emissive mesh of two triangles is
+# 0.1 % dark (light-sampling branch); the Cornell box's emitter and shadow edges fail the block
+# chi-square (pixel-filter samples half a pixel off).
+pn_cyc_test(cycles_finding_skewed_mesh case ARGS --scene ${PN_CYC_T}/calib_skewed.json --res 32 --spp 64
+            --expect-fail global LABELS cycles-full)
+pn_cyc_test(cycles_finding_square_mesh case ARGS --scene ${PN_CYC_T}/calib_square_mesh.json --res 32 --spp 64
+            --expect-fail global LABELS cycles-full)
+pn_cyc_test(cycles_finding_cornell_edges case ARGS --scene ${PROJECT_SOURCE_DIR}/scenes/cornell_box.json
+            --res 64 --spp 64 --expect-fail block_chi2 LABELS cycles-full TIMEOUT 900)
 
 # penumbra validate --peers cycles: the peer table, and the planted 1 % lamp-power error caught.
 pn_cyc_test(cycles_validate validate ARGS --scene ${PROJECT_SOURCE_DIR}/scenes/soft_shadow.json --res 32)

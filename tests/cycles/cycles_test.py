@@ -17,9 +17,10 @@
       penumbra validate --peers cycles passes on the scene, and fails naming Cycles with a
       planted 1 % lamp-power error.
   cycles_test.py case --bin DIR --work DIR --scene S.json --res N --spp N [--batch K] [--seed S]
-                      [--plant F --expect-fail GATE[,GATE]]
+                      [--plant F] [--expect-fail GATE[,GATE]]
       K Cycles renders (one Blender process) gated against the analytic reference with batch
-      means. With --plant F (every lamp's power x F) passes only when the gates catch it.
+      means. With --plant F (every lamp's power x F) passes only when the gates catch it; with
+      --expect-fail alone (a documented finding) only while those gates fail.
 
 Exit 77 (skip) when Blender is missing, except with CI=true: then a failure.
 """
@@ -279,12 +280,13 @@ def cmd_case(a):
     if rc == 2:
         print("compare: bad input: %s" % rep.get("error"))
         return 1
-    if not a.plant:
+    if not a.plant and not a.expect_fail:
         return 0 if rc == 0 else 1
     want = set(filter(None, (a.expect_fail or "").split(",")))
     failed = set(P.failed_gates(rep))
     if rc == 1 and want <= failed:
-        print("ok: the planted power error is caught (failed: %s)" % ", ".join(sorted(failed)))
+        print("ok: %s (failed: %s)" % ("the planted power error is caught" if a.plant else
+                                       "the known deviation is still there", ", ".join(sorted(failed))))
         return 0
     print("NOT CAUGHT: expected %s to fail, failed: %s" % (sorted(want), sorted(failed)))
     return 1
