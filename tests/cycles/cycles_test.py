@@ -34,13 +34,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SRC = os.path.join(HERE, "..", "..")
 sys.path.insert(0, os.path.join(SRC, "tools", "cycles"))
 import cyc_pipeline as P  # noqa: E402
+sys.path.insert(0, os.path.join(HERE, "..", "povray"))
+from pov_test import check, expect  # noqa: E402  (the POV-Ray tests' one-line-error checks)
 
 SCENES = os.path.join(SRC, "scenes")
-
-
-def check(what, ok, checks):
-    checks.append(bool(ok))
-    print("%s %s" % ("ok  " if ok else "FAIL", what))
 
 
 def close(a, b, tol=1e-12):
@@ -59,15 +56,6 @@ def cross(a, b):
 
 def norm(a):
     return sum(x * x for x in a) ** 0.5
-
-
-def expect(cmd, status, needle, checks):
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    err = p.stderr.strip()
-    ok = p.returncode == status and needle in err and (status == 0 or len(err.splitlines()) == 1)
-    checks.append(ok)
-    print("%s exit %d (want %d): %s" % ("ok  " if ok else "FAIL", p.returncode, status, err or "(no message)"))
-    return p
 
 
 # ---- the exporter, no Blender ---------------------------------------------------------------

@@ -7,7 +7,7 @@ add_custom_command(OUTPUT ${PN_CYC_DRIVER_C}
                            -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
                    DEPENDS ${PN_CYC_DRIVER} ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
                    COMMENT "Embedding cycles_driver.py")
-add_library(pn_cycles STATIC cyc_writer.c ${PN_CYC_DRIVER_C})
+add_library(pn_cycles STATIC cyc_writer.c cyc_cli.c ${PN_CYC_DRIVER_C})
 target_include_directories(pn_cycles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pn_cycles PUBLIC penumbra_core PkgConfig::JANSSON m)
 

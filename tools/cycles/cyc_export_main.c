@@ -6,6 +6,7 @@
 
 #include "atomic_file.h"
 #include "cli.h"
+#include "cyc_cli.h"
 #include "cyc_writer.h"
 #include "scene.h"
 
@@ -27,14 +28,11 @@ static const char usage[] =
     "                    emission times F (the gates must catch it)\n"
     "  --quiet           no summary line\n";
 
-enum { OPT_RES = 256, OPT_SPP, OPT_SEED, OPT_PATTERN, OPT_BRANCH, OPT_PLANT, OPT_QUIET };
+enum { OPT_QUIET = PN_CYC_OPT_FIRST_OWN };
 
 static const struct option long_opts[] = {
-    {"output", required_argument, 0, 'o'},     {"resolution", required_argument, 0, OPT_RES},
-    {"spp", required_argument, 0, OPT_SPP},    {"seed", required_argument, 0, OPT_SEED},
-    {"pattern", required_argument, 0, OPT_PATTERN}, {"branch", required_argument, 0, OPT_BRANCH},
-    {"plant-power-scale", required_argument, 0, OPT_PLANT},
-    {"quiet", no_argument, 0, OPT_QUIET},      {"help", no_argument, 0, 'h'},
+    PN_CYC_SHARED_LONG_OPTS,          {"output", required_argument, 0, 'o'},
+    {"quiet", no_argument, 0, OPT_QUIET}, {"help", no_argument, 0, 'h'},
     {0, 0, 0, 0}};
 
 static int fail(const pn_error *err) {
@@ -55,25 +53,13 @@ int main(int argc, char **argv) {
     while ((c = getopt_long(argc, argv, ":o:h", long_opts, NULL)) != -1) {
         const char *v = optarg;
         int rc = 0;
-        uint64_t seed = 0;
+        if ((rc = pn_cyc_shared_option(c, v, &o, &err)) <= 0) {
+            if (rc) return fail(&err);
+            continue;
+        }
+        rc = 0;
         switch (c) {
         case 'o': out_path = v; break;
-        case OPT_RES: rc = pn_cli_resolution("--resolution", v, &o.width, &o.height, &err); break;
-        case OPT_SPP: rc = pn_cli_int("--spp", v, 1, PN_MAX_SAMPLES, &o.spp, &err); break;
-        case OPT_SEED:
-            rc = pn_cli_u64("--seed", v, &seed, &err);
-            if (!rc && seed > 2147483647u) rc = pn_error_set(&err, PN_EXIT_BAD_INPUT, "--seed: at most 2147483647 (Cycles' seed is an int)");
-            o.seed = (unsigned long)seed;
-            break;
-        case OPT_PATTERN:
-            if (pn_cyc_pattern_parse(v, &o.pattern))
-                rc = pn_error_set(&err, PN_EXIT_BAD_INPUT, "--pattern: unknown value '%s' (expected pmj|sobol)", v);
-            break;
-        case OPT_BRANCH:
-            if (pn_cyc_branch_parse(v, &o.branch))
-                rc = pn_error_set(&err, PN_EXIT_BAD_INPUT, "--branch: unknown value '%s' (expected mis|nee|bsdf)", v);
-            break;
-        case OPT_PLANT: rc = pn_cli_double("--plant-power-scale", v, 1e-6, 1e6, &o.plant_power_scale, &err); break;
         case OPT_QUIET: quiet = true; break;
         case 'h': fputs(usage, stdout); return 0;
         case ':': rc = pn_error_set(&err, PN_EXIT_BAD_INPUT, "option '%s' needs a value", argv[optind - 1]); break;

@@ -11,33 +11,13 @@ Runs with /usr/bin/python3 or any python3: standard library only.
 import json
 import os
 import shutil
-import subprocess
-import time
+import sys
+
+# The step runner, executable paths and JSON reading of the POV-Ray peer's pipeline: one copy.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "povray"))
+from pov_pipeline import StepError, exe, load_json, res_arg, run  # noqa: E402,F401
 
 SKIP = 77
-
-
-class StepError(RuntimeError):
-    pass
-
-
-def run(cmd, expect=(0,)):
-    """Runs cmd; returns (exit status, stdout, stderr, wall seconds)."""
-    t0 = time.monotonic()
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    dt = time.monotonic() - t0
-    if expect is not None and p.returncode not in expect:
-        raise StepError("%s: exit %d\n%s%s" % (" ".join(cmd), p.returncode, p.stdout, p.stderr))
-    return p.returncode, p.stdout, p.stderr, dt
-
-
-def exe(bindir, name):
-    return os.path.join(bindir, name)
-
-
-def load_json(path):
-    with open(path) as f:
-        return json.load(f)
 
 
 def blender_path():
@@ -56,10 +36,6 @@ def missing_blender(what):
         return 1
     print("SKIP: %s needs Blender (Debian package blender; tools/setup-deps.sh installs it)" % what)
     return SKIP
-
-
-def res_arg(res):
-    return "%dx%d" % (res, res) if isinstance(res, int) else res
 
 
 def exported_scene(bindir, scene, out_py, extra=()):

@@ -20,6 +20,7 @@
 
 #include "atomic_file.h"
 #include "cli.h"
+#include "cyc_cli.h"
 #include "cyc_writer.h"
 #include "exr_io.h"
 #include "peer_run.h"
@@ -53,20 +54,16 @@ static const char usage[] =
     "                    does; recorded in the JSON (overrides) and the EXR; repeatable\n"
     "  --plant-power-scale F  TEST ONLY, DELIBERATELY WRONG: lamp energies and emission x F\n";
 
-enum { OPT_SPP = 256, OPT_SEED, OPT_BATCH, OPT_THREADS, OPT_RES, OPT_PATTERN, OPT_BRANCH, OPT_JSON, OPT_BLENDER, OPT_KEEP,
-       OPT_PLANT, OPT_SET, OPT_QUIET };
+enum { OPT_BATCH = PN_CYC_OPT_FIRST_OWN, OPT_THREADS, OPT_JSON, OPT_BLENDER, OPT_KEEP, OPT_SET, OPT_QUIET };
 #define PN_CYC_MAX_SET 16
 
 static const struct option long_opts[] = {
-    {"output", required_argument, 0, 'o'},         {"spp", required_argument, 0, OPT_SPP},
-    {"seed", required_argument, 0, OPT_SEED},      {"batch", required_argument, 0, OPT_BATCH},
-    {"threads", required_argument, 0, OPT_THREADS}, {"resolution", required_argument, 0, OPT_RES},
-    {"pattern", required_argument, 0, OPT_PATTERN}, {"branch", required_argument, 0, OPT_BRANCH},
-    {"json", required_argument, 0, OPT_JSON},
+    PN_CYC_SHARED_LONG_OPTS,
+    {"output", required_argument, 0, 'o'},          {"batch", required_argument, 0, OPT_BATCH},
+    {"threads", required_argument, 0, OPT_THREADS}, {"json", required_argument, 0, OPT_JSON},
     {"blender", required_argument, 0, OPT_BLENDER}, {"keep-temp", no_argument, 0, OPT_KEEP},
-    {"plant-power-scale", required_argument, 0, OPT_PLANT}, {"set", required_argument, 0, OPT_SET},
-    {"quiet", no_argument, 0, OPT_QUIET},
-    {"help", no_argument, 0, 'h'},                 {0, 0, 0, 0}};
+    {"set", required_argument, 0, OPT_SET},         {"quiet", no_argument, 0, OPT_QUIET},
+    {"help", no_argument, 0, 'h'},                  {0, 0, 0, 0}};
 
 typedef struct run_args {
     const char *scene, *out, *json, *blender;
@@ -92,32 +89,18 @@ static int parse_args(int argc, char **argv, run_args *a, pn_error *err) {
     while ((c = getopt_long(argc, argv, ":o:h", long_opts, NULL)) != -1) {
         const char *v = optarg;
         int rc = 0;
-        uint64_t seed = 0;
+        if ((rc = pn_cyc_shared_option(c, v, &a->opts, err)) <= 0) {
+            if (rc) return -1;
+            continue;
+        }
+        rc = 0;
         switch (c) {
         case 'o': a->out = v; break;
-        case OPT_SPP: rc = pn_cli_int("--spp", v, 1, PN_MAX_SAMPLES, &a->opts.spp, err); break;
-        case OPT_SEED:
-            rc = pn_cli_u64("--seed", v, &seed, err);
-            if (!rc && seed > 2147483647u - PN_CYC_MAX_BATCH)
-                rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--seed: at most %u (Cycles' seed is an int)",
-                                  2147483647u - PN_CYC_MAX_BATCH);
-            a->opts.seed = (unsigned long)seed;
-            break;
         case OPT_BATCH: rc = pn_cli_int("--batch", v, 1, PN_CYC_MAX_BATCH, &a->batch, err); break;
         case OPT_THREADS: rc = pn_cli_int("--threads", v, 1, 512, &a->threads, err); break;
-        case OPT_RES: rc = pn_cli_resolution("--resolution", v, &a->opts.width, &a->opts.height, err); break;
-        case OPT_PATTERN:
-            if (pn_cyc_pattern_parse(v, &a->opts.pattern))
-                rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--pattern: unknown value '%s' (expected pmj|sobol)", v);
-            break;
-        case OPT_BRANCH:
-            if (pn_cyc_branch_parse(v, &a->opts.branch))
-                rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--branch: unknown value '%s' (expected mis|nee|bsdf)", v);
-            break;
         case OPT_JSON: a->json = v; break;
         case OPT_BLENDER: a->blender = v; break;
         case OPT_KEEP: a->keep = true; break;
-        case OPT_PLANT: rc = pn_cli_double("--plant-power-scale", v, 1e-6, 1e6, &a->opts.plant_power_scale, err); break;
         case OPT_SET:
             if (a->nset == PN_CYC_MAX_SET)
                 rc = pn_error_set(err, PN_EXIT_BAD_INPUT, "--set: at most %d", PN_CYC_MAX_SET);
