@@ -155,6 +155,12 @@ def cmd_export(a):
     d = P.exported_scene(a.bin, os.path.join(SCENES, "triangle_square.json"), py, ["--plant-power-scale", "1.01"])
     em = [m for m in d["meshes"] if "emission" in m]
     check("--plant-power-scale scales emissive meshes too", close(em[0]["emission"]["radiance"], [25.25] * 3), c)
+    # --sphere-as-point (not exact, for measuring): a POINT lamp of the sphere's radius, far-field units
+    d = P.exported_scene(a.bin, os.path.join(SCENES, "sphere_horizon.json"), py, ["--sphere-as-point"])
+    lamp = d["lamps"][0]
+    check("--sphere-as-point: POINT lamp, radius 0.5 at (0,0,0.3), energy 4 pi^2 R^2 L = 4 pi^2",
+          lamp["type"] == "POINT" and close(lamp["radius"], 0.5) and close(lamp["frame"]["origin"], [0, 0, 0.3])
+          and close(lamp["energy"], 4 * 3.141592653589793 ** 2), c)
     # refusals: exit 2, one line, the reason, nothing written
     exp = P.exe(a.bin, "penumbra-export-cycles")
     if os.path.exists(py):

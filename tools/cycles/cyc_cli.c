@@ -26,6 +26,7 @@ int pn_cyc_shared_option(int c, const char *v, pn_cyc_opts *o, pn_error *err) {
         return 0;
     case PN_CYC_OPT_PLANT:
         return pn_cli_double("--plant-power-scale", v, 1e-6, 1e6, &o->plant_power_scale, err) ? -1 : 0;
+    case PN_CYC_OPT_SPHERE_POINT: o->sphere_as_point = true; return 0;
     default: return 1;
     }
 }

@@ -24,6 +24,8 @@ static const char usage[] =
     "  --branch B        sampling branches: mis (default: light and BSDF sampling, MIS-weighted),\n"
     "                    nee (light sampling only: area lamps only), bsdf (BSDF sampling only:\n"
     "                    emissive meshes only); for locating a bias\n"
+    "  --sphere-as-point NOT EXACT, for measuring: a sphere light as a POINT lamp of its radius\n"
+    "                    (a disc facing the shaded point in Cycles 3.4); docs/cycles.md\n"
     "  --plant-power-scale F  TEST ONLY, DELIBERATELY WRONG output: every lamp energy and\n"
     "                    emission times F (the gates must catch it)\n"
     "  --quiet           no summary line\n";

@@ -52,6 +52,8 @@ static const char usage[] =
     "  --set GROUP.KEY=V one Cycles setting changed after the peer's own (GROUP: cycles, render,\n"
     "                    view_settings, lamps; V a Python literal), to measure what a setting\n"
     "                    does; recorded in the JSON (overrides) and the EXR; repeatable\n"
+    "  --sphere-as-point NOT EXACT, for measuring: a sphere light as a POINT lamp of its radius\n"
+    "                    (a disc facing the shaded point in Cycles 3.4); docs/cycles.md\n"
     "  --plant-power-scale F  TEST ONLY, DELIBERATELY WRONG: lamp energies and emission x F\n";
 
 enum { OPT_BATCH = PN_CYC_OPT_FIRST_OWN, OPT_THREADS, OPT_JSON, OPT_BLENDER, OPT_KEEP, OPT_SET, OPT_QUIET };

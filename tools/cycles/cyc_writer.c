@@ -56,7 +56,7 @@ int pn_cyc_check(const pn_scene *s, const pn_cyc_opts *o, pn_error *err) {
     }
     for (size_t i = 0; i < s->nlights; ++i) {
         const pn_light *l = &s->lights[i];
-        if (l->geom.type == PN_SHAPE_SPHERE)
+        if (l->geom.type == PN_SHAPE_SPHERE && !o->sphere_as_point)
             return pn_error_set(err, PN_EXIT_BAD_INPUT,
                                 "%s: lights[%zu]: not expressible by Cycles: Cycles 3.4 has no sphere light (its "
                                 "point lamp of radius R is a disc facing the shaded point; a mesh approximates)",
@@ -92,6 +92,10 @@ int pn_cyc_check(const pn_scene *s, const pn_cyc_opts *o, pn_error *err) {
                                 "film's %dx%d (Cycles' pixels are square here)",
                                 f, view, w, h);
     }
+    if (o->sphere_as_point)
+        for (size_t i = 0; i < s->nlights; ++i)
+            if (s->lights[i].geom.type == PN_SHAPE_SPHERE && s->lights[i].two_sided)
+                return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: lights[%zu]: --sphere-as-point: a two-sided sphere", f, i);
     if (!(o->plant_power_scale > 0.0))
         return pn_error_set(err, PN_EXIT_BAD_INPUT, "--plant-power-scale must be > 0");
     return 0;
@@ -158,6 +162,15 @@ static int add_light(json_t *lamps, json_t *meshes, const pn_light *l, double sc
         for (int sd = 0; sd < sides; ++sd)
             json_array_append_new(lamps, lamp("RECTANGLE", la, lb, la * lb, c, x, sd ? pn_neg(front) : front, l, scale));
         sum->lamps += (size_t)sides;
+        return 0;
+    }
+    if (g->type == PN_SHAPE_SPHERE) { /* only with sphere_as_point (pn_cyc_check) */
+        double r = g->u.sphere.radius, m = fmax(l->radiance[0], fmax(l->radiance[1], l->radiance[2]));
+        json_array_append_new(lamps, json_pack("{s:s,s:f,s:o,s:f,s:o,s:b}", "type", "POINT", "radius", r, "color",
+                                               rgb(l->radiance, 1.0 / m), "energy", 4.0 * PN_PI * PN_PI * r * r * m * scale,
+                                               "frame", frame(g->u.sphere.center, pn_v3(1, 0, 0), pn_v3(0, 1, 0), pn_v3(0, 0, 1)),
+                                               "visible_to_camera", l->visible_to_camera));
+        sum->lamps++;
         return 0;
     }
     if (g->type == PN_SHAPE_DISK) {

@@ -32,6 +32,9 @@ typedef struct pn_cyc_opts {
     const char *branch;  /* sampling branches: "mis" (default: light sampling and BSDF sampling with
                             MIS), "nee" (light sampling only; lamps only), "bsdf" (BSDF sampling only;
                             emissive meshes only) */
+    bool sphere_as_point; /* NOT EXACT, for measuring: a sphere light as a POINT lamp of its radius
+                             (Cycles 3.4's nearest light: a disc facing the shaded point), energy
+                             4 pi^2 R^2 L (its far-field intensity L pi R^2 x 4 pi) */
     double plant_power_scale; /* TEST ONLY: every lamp energy and emission times this (1: none) */
 } pn_cyc_opts;
 

@@ -112,13 +112,17 @@ def pn_build(scene):
         ob.visible_camera = m["visible_to_camera"]
         coll.objects.link(ob)
     for i, l in enumerate(PN_SCENE["lamps"]):
-        lt = bpy.data.lights.new("pn_lamp_%d" % i, "AREA")
-        lt.shape = l["shape"]
-        lt.size = l["size_x"]
-        lt.size_y = l["size_y"]
+        if l.get("type") == "POINT":  # --sphere-as-point: not exact, for measuring
+            lt = bpy.data.lights.new("pn_lamp_%d" % i, "POINT")
+            lt.shadow_soft_size = l["radius"]
+        else:
+            lt = bpy.data.lights.new("pn_lamp_%d" % i, "AREA")
+            lt.shape = l["shape"]
+            lt.size = l["size_x"]
+            lt.size_y = l["size_y"]
+            lt.spread = math.pi  # 180 deg: smaller values add an angular falloff
         lt.color = l["color"]
         lt.energy = l["energy"]
-        lt.spread = math.pi  # 180 deg: smaller values add an angular falloff
         lt.use_shadow = True
         lt.cycles.cast_shadow = True
         lt.cycles.use_multiple_importance_sampling = PN_SCENE["settings"]["branch"] != "nee"
@@ -252,9 +256,10 @@ def pn_readback(scene):
             v = getattr(src[group], k)
             out[group + "." + k] = v if isinstance(v, (bool, int, float, str)) else str(v)
     lamps = [o for o in scene.objects if o.type == "LIGHT"]
-    out["lamps"] = [{"name": o.name, "shape": o.data.shape, "size": o.data.size,
-                     "size_y": o.data.size_y, "energy": o.data.energy,
-                     "color": list(o.data.color), "spread": o.data.spread,
+    out["lamps"] = [{"name": o.name, "type": o.data.type, "shape": getattr(o.data, "shape", None),
+                     "size": getattr(o.data, "size", None), "size_y": getattr(o.data, "size_y", None),
+                     "radius": o.data.shadow_soft_size, "energy": o.data.energy,
+                     "color": list(o.data.color), "spread": getattr(o.data, "spread", None),
                      "use_mis": o.data.cycles.use_multiple_importance_sampling,
                      "visible_camera": o.visible_camera,
                      "matrix_world": [list(row) for row in o.matrix_world]} for o in lamps]
