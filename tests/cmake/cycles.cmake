@@ -4,6 +4,10 @@
 # 32x32, 8 seeds in one Blender process) and the planted 1 % lamp-power error that the gates
 # must catch. Label cycles-full: every light type's calibration and every canonical scene
 # Cycles can express. A missing Blender is a skip (exit 77), and a failure with CI=true.
+# Statistical cases use fixed seeds (the same seeds give bit-identical Cycles images), so each
+# outcome repeats exactly; for unbiased renders compare's default gates (alpha 0.01 global and
+# block_max, 1e-3 chi-square) give a false-alarm rate of about 2 % per case over seed choices,
+# and the seeds used here were not selected for passing (1-8, 101-108 for the planted error).
 set(PN_CYC_DRIVER ${PROJECT_SOURCE_DIR}/tests/cycles/cycles_test.py)
 set(PN_CYC_WORK ${PROJECT_BINARY_DIR}/test-cycles)
 set(PN_CYC_T ${PROJECT_SOURCE_DIR}/tests/cycles)
