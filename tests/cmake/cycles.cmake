@@ -45,9 +45,14 @@ foreach(s soft_shadow disk_triangle triangle_square two_lights large_light_near 
   pn_cyc_test(cycles_scene_${s} case ARGS --scene ${PROJECT_SOURCE_DIR}/scenes/${s}.json --res 64 --spp 64
               LABELS cycles-full TIMEOUT 900)
 endforeach()
+# The same emissive triangles at half scale: Cycles samples them by area, and they are unbiased.
+foreach(t triangle square_mesh)
+  pn_cyc_test(cycles_calib_${t}_half_scale case ARGS --scene ${PN_CYC_T}/calib_${t}_half_scale.json --res 32
+              --spp 64 LABELS cycles-full)
+endforeach()
 # Findings (docs/cycles.md): Cycles' deviations from the exact reference, which these tests keep
 # showing (each passes only while the named gates fail). An emissive mesh of two triangles is
-# 0.1 % dark (light-sampling branch); the Cornell box's emitter and shadow edges fail the block
+# 0.1 % dark (solid-angle sampling of triangle lights); the Cornell box's emitter and shadow edges fail the block
 # chi-square (pixel-filter samples half a pixel off).
 pn_cyc_test(cycles_finding_skewed_mesh case ARGS --scene ${PN_CYC_T}/calib_skewed.json --res 32 --spp 64
             --expect-fail global LABELS cycles-full)

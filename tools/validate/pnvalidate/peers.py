@@ -23,14 +23,6 @@ PILOT_SPP = 16
 MAX_SAMPLES = 2e8          # Cycles camera samples per scene and stage: ~140 CPU-s at ~700 ns each
 FAMILY_ALPHA = 0.01        # false-alarm rate of all Cycles checks of a run together
 
-LIGHT_MAPPING = {
-    "parallelogram": "area lamp RECTANGLE (skewed: emissive mesh)",
-    "disk": "area lamp DISK",
-    "triangle": "emissive mesh, one-sided",
-    "mesh": "emissive mesh, one-sided",
-    "sphere": "none (refused)",
-}
-
 
 def parse(value):
     """--peers: a comma-separated subset of PEERS, 'none', or None (every installed peer).
