@@ -219,6 +219,24 @@ def cmd_cli(a):
     expect([cyc, scene, "-o", exr, "--blender", "/nonexistent/blender", "--resolution", "8x8"], 1,
            "cannot run Blender '/nonexistent/blender': not found (install the Debian package blender", c)
     check("no EXR or JSON left by the failed runs", not os.path.exists(exr) and not os.path.exists(exr[:-4] + ".json"), c)
+    val = [P.exe(a.bin, "penumbra"), "validate", "soft_shadow", "--out", os.path.join(a.work, "v")]
+    expect(val + ["--peers", "cycles,maya"], 2, "--peers: unknown peer 'maya' (one of povray, cycles, or none)", c)
+    expect(val + ["--peers", "none,cycles"], 2, "--peers: unknown peer 'none'", c)
+    # a missing Blender: these tests skip (77) locally and fail with CI=true; validate --peers cycles
+    # is bad input naming the package
+    for ci, want in (("", P.SKIP), ("true", 1)):
+        env = dict(os.environ, PENUMBRA_BLENDER="/nonexistent/blender", CI=ci)
+        p = subprocess.run([sys.executable, os.path.abspath(__file__), "emitters", "--bin", a.bin, "--work",
+                            os.path.join(a.work, "nb"), "--scene", os.path.join(HERE, "emitters_seen.json")],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+        check("missing Blender, CI=%r: exit %d (want %d), names the package: %s" % (ci, p.returncode, want, p.stdout.strip()),
+              p.returncode == want and "Debian package blender" in p.stdout, c)
+    env = dict(os.environ, PENUMBRA_BLENDER="/nonexistent/blender")
+    p = subprocess.run(val + ["--peers", "cycles", "--resolution", "8x8", "--estimators", "area", "--patterns",
+                              "independent", "--skip", "experiment,convergence", "--quiet"],
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    check("validate --peers cycles without Blender: exit 2, one line naming the package: %s" % p.stderr.strip(),
+          p.returncode == 2 and "Debian package blender" in p.stderr and len(p.stderr.strip().splitlines()) == 1, c)
     bad = c.count(False)
     print("%d of %d checks failed%s" % (bad, len(c), "" if bad else " (all ok)"))
     return 1 if bad else 0

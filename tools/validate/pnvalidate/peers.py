@@ -49,6 +49,14 @@ def cycles_unavailable(runner):
     return None
 
 
+def require(requested, runner):
+    """Raises BadInput (one line) when --peers names Cycles and it cannot run: before any work."""
+    from .runner import BadInput
+    why = cycles_unavailable(runner) if requested and "cycles" in requested else None
+    if why:
+        raise BadInput("--peers cycles: " + why)
+
+
 def selected(requested, name, unavailable):
     """(run it, note): requested None means every installed peer; a requested peer that is not
     installed is a note (and, for Cycles, a failure in CI: see run.py)."""

@@ -60,6 +60,7 @@ def validate(args, argv, bindir, source_dir, version):
     signal.signal(signal.SIGINT, stop)
     for exe in ("penumbra", "penumbra-reference", "penumbra-compare"):
         runner.require(exe)
+    peers.require(getattr(args, "peers", None), runner)  # peers.py hook
     cache_dir = os.path.abspath(args.cache or os.path.join(os.path.dirname(out), ".penumbra-cache"))
     # References use every CPU: they are few, and the longest (blinds) is on the critical path.
     cache = steps.ReferenceCache(runner, cache_dir, threads=args.cpus)
@@ -178,8 +179,6 @@ def _peer_cycles(args, runner, scs, budget, out, report):
     run_cyc, note = peers.selected(getattr(args, "peers", None), "cycles", peers.cycles_unavailable(runner))
     if not run_cyc:
         report["notes"].append(note)
-        if getattr(args, "peers", None) and "cycles" in args.peers:
-            raise BadInput(note + " (asked for by --peers)")
         return {}
     runner.expect_steps(len(scs))
     res = parallel(args.jobs, lambda sc: peers.run_cycles(runner, sc, budget, out, len(scs), args.keep_renders), scs)
