@@ -12,7 +12,7 @@ import sys
 import time
 
 from . import budget as bud
-from . import convergence, experiment, external, plots, povcheck, report_html, steps
+from . import convergence, experiment, external, peers, plots, povcheck, report_html, steps
 from . import matrix
 from .matrix import SceneRun, pilot, run_config
 from .runner import BadInput, Runner, parallel, write_json
@@ -61,6 +61,7 @@ def validate(args, argv, bindir, source_dir, version):
     signal.signal(signal.SIGINT, stop)
     for exe in ("penumbra", "penumbra-reference", "penumbra-compare"):
         runner.require(exe)
+    peers.require(getattr(args, "peers", None), runner)  # peers.py hook
     cache_dir = os.path.abspath(args.cache or os.path.join(os.path.dirname(out), ".penumbra-cache"))
     # References use every CPU: they are few, and the longest (blinds) is on the critical path.
     cache = steps.ReferenceCache(runner, cache_dir, threads=args.cpus)
@@ -157,7 +158,10 @@ def _canonical(args, runner, cache, budget, source_dir, out, report):
             report["notes"].append("experiment not run: no reference: %s" % ref["message"])
     # 5. POV-Ray cross-check
     pov = {}
-    if "povray" in args.skip:
+    run_pov, pov_note = peers.selected(getattr(args, "peers", None), "povray", None)  # peers.py hook
+    if not run_pov:
+        report["notes"].append(pov_note)
+    elif "povray" in args.skip:
         report["notes"].append("POV-Ray cross-check skipped (--skip povray)")
     else:
         why = povcheck.unavailable_reason(runner, source_dir)
@@ -167,9 +171,24 @@ def _canonical(args, runner, cache, budget, source_dir, out, report):
             runner.expect_steps(len(povcheck.FORMS) * len(scs))
             pres = parallel(args.jobs, lambda sc: povcheck.run(runner, sc, source_dir, out), scs)
             pov = {sc.name: r for sc, r in zip(scs, pres)}
+    cyc = _peer_cycles(args, runner, scs, budget, out, report)  # peers.py hook
     for sc in scs:
         report["scenes"].append(_scene_entry(sc, sorted(by_scene[sc.name], key=lambda r: order[r["id"]]),
                                              conv.get(sc.name), pov.get(sc.name), out))
+        if sc.name in cyc:
+            report["scenes"][-1]["cycles"] = cyc[sc.name]
+    report["peers"] = {"requested": getattr(args, "peers", None), "table": peers.table(report)}
+
+
+def _peer_cycles(args, runner, scs, budget, out, report):
+    """6. Blender Cycles as a peer (peers.py); {scene name: report section}."""
+    run_cyc, note = peers.selected(getattr(args, "peers", None), "cycles", peers.cycles_unavailable(runner))
+    if not run_cyc:
+        report["notes"].append(note)
+        return {}
+    runner.expect_steps(len(scs))
+    res = parallel(args.jobs, lambda sc: peers.run_cycles(runner, sc, budget, out, len(scs), args.keep_renders), scs)
+    return {sc.name: r for sc, r in zip(scs, res)}
 
 
 def _scene_entry(sc, configs, series, pov, out):
@@ -203,7 +222,8 @@ def _ref_png(sc):
 
 
 def _verdict(report):
-    """Every gated configuration must pass, and every POV-Ray check that ran."""
+    """Every gated configuration must pass, every POV-Ray check that ran, and every peer check
+    asked for with --peers."""
     fails = []
     for s in report["scenes"]:
         for c in s["configs"]:
@@ -216,6 +236,16 @@ def _verdict(report):
                 fails.append({"scene": s["name"], "estimator": "povray-" + chk["form"], "pattern": None,
                               "fixed_pattern": False, "gates": chk["failed_gates"] or ["run"],
                               "detail": chk.get("error") or _detail(chk)})
+    # A peer's disagreement is a finding about that renderer: it fails the run when the peer
+    # was asked for (--peers cycles), and is reported as a finding when it ran only because it
+    # is installed (the default), so penumbra's own verdict stays its own.
+    peer_fails = peers.failures(report)  # peers.py hook
+    if (report.get("peers") or {}).get("requested") is None:
+        for f in peer_fails:
+            report["notes"].append("peer finding (not gated: --peers not given): %s / %s: %s: %s"
+                                   % (f["scene"], f["estimator"], ", ".join(f["gates"]), f["detail"]))
+    else:
+        fails += peer_fails
     x = report.get("external")
     if x:
         for c in x["checks"]:
@@ -306,6 +336,7 @@ def _console(report, out, quiet):
                                                         _pct(b.get("stderr")).lstrip("+")))
         if x["note"]:
             lines.append("note: " + x["note"])
+    lines += peers.console(report)  # peers.py hook
     r = report["resolution"]
     if r["worst"] is not None:
         lines.append("smallest resolvable global bias (5 x relative stderr): %.3f%% worst, target %.2f%%: %s"
