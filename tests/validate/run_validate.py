@@ -102,7 +102,8 @@ def check_all_scenes(src, out, rep):
 def case_quick_all(b, src, work, offsets=(0,)):
     for off in offsets:
         out = fresh(work, "quick-all-%d" % off)
-        rc, so, _ = validate(b, ["--budget", "quick", "--out", out, "--quiet", "--seed-offset", str(off)])
+        rc, so, _ = validate(b, ["--budget", "quick", "--out", out, "--quiet", "--seed-offset", str(off),
+                                 "--peers", "povray"])  # Cycles: its own tests (label cycles)
         expect_pass(rc, so, "quick validation of every scene at seed offset %d" % off)
         rep = check_report(src, out)
         expect(rep["budget"]["seed_offset"] == off, "seed offset %s recorded, expected %d" % (rep["budget"]["seed_offset"], off))
