@@ -59,6 +59,9 @@ def parse(argv):
     p.add_argument("--no-baseline", action="store_true", help="do not run the defect-free baseline")
     p.add_argument("--reanalyse", action="store_true",
                    help="run nothing: rebuild the table from the reports already in OUT/runs")
+    p.add_argument("--family-size", type=int, metavar="N",
+                   help="validate --family-size N: subset runs (--scenes auto) gate at the per-test alpha of "
+                        "the whole run (N = its calibrated tests, report.json budget.family_tests)")
     p.add_argument("--require-kill", type=float, metavar="E",
                    help="exit 1 when a defect whose effect is >= E (relative, and > 5 stderr) is not killed")
     a = p.parse_args(argv)
@@ -82,6 +85,8 @@ def run_validate(a, name, estimators, scenes):
         return load_run(a, name, out)
     cmd = [a.bin, "validate"] + (scenes.split(",") if scenes else []) + [
         "--budget", a.budget, "--out", out, "--cache", os.path.join(a.out, "cache"), "--skip", SKIP, "--quiet"]
+    if a.family_size:
+        cmd += ["--family-size", str(a.family_size)]
     if estimators:
         cmd += ["--estimators", estimators]
     if a.patterns:

@@ -66,6 +66,7 @@ class Budget:
     experiment_res: tuple = (256, 256)
     family_alpha: float = 0.01   # false-alarm rate of a whole run (every configuration x gate)
     seed_offset: int = 0         # added to every seed of the run (--seed-offset): disjoint streams
+    family_size: int = 0         # --family-size N: split the family alpha over N tests, if larger
     gate_alpha: float = 0.01     # per gate, set by set_family() from the number of configurations
     notes: list = field(default_factory=list)
 
@@ -133,6 +134,7 @@ def set_family(budget, configs):
         n = GATES_INDEPENDENT * configs
     else:
         n = sum(GATES_CORRELATED if c.correlated else GATES_INDEPENDENT for c in configs)
+    n = max(n, budget.family_size)  # a subset run that must gate like the whole run
     budget.gate_alpha = 1.0 - (1.0 - budget.family_alpha) ** (1.0 / max(1, n))
     return budget
 
@@ -143,6 +145,12 @@ def gate_options(budget, cfg=None):
     if cfg is not None and cfg.correlated:
         opts.append("--correlated-pixels")
     return opts
+
+
+def family_tests(n_scenes, budget):
+    """The number of calibrated tests of this budget's matrix over n_scenes scenes (what
+    set_family splits the family alpha over for a whole run)."""
+    return n_scenes * sum(GATES_CORRELATED if c.correlated else GATES_INDEPENDENT for c in budget.matrix)
 
 
 def seed(budget, s):

@@ -9,7 +9,8 @@ from .runner import BadInput, StepError
 
 USAGE = """usage: penumbra validate [SCENES...] --out DIR [--budget quick|full] [--jobs N] [--threads T]
                          [--estimators LIST] [--patterns LIST] [--skip PARTS] [--resolution WxH]
-                         [--cache DIR] [--keep-renders] [--seed-offset N] [--peers LIST] [--quiet]
+                         [--cache DIR] [--keep-renders] [--seed-offset N] [--family-size N]
+                         [--peers LIST] [--quiet]
        penumbra validate --image THEIRS.exr [--image ...] --scene SCENE.json --out DIR [options]
 Renders every canonical scene (default: all in scenes/ except bench_heavy) with every estimator
 x pattern of the budget, gates each against the analytic reference with penumbra compare, runs
@@ -29,6 +30,9 @@ estimator and gate); 2: bad input.
   --keep-renders    keep the rendered EXR files (default: removed once measured)
   --seed-offset N   add N >= 0 to every seed of the run (pilots, renders, convergence,
                     experiment): the same run on disjoint random streams (default 0)
+  --family-size N   split the family-wise 1 %% false-alarm rate over N tests when N exceeds the
+                    run's own count, so a run over a subset gates exactly like a larger run
+                    (e.g. the quick budget over every scene: its report gives the count)
   --peers LIST      established renderers to gate: povray, cycles (comma-separated), or none
                     (default: every installed peer); see docs/cycles.md
   --image FILE      external-image mode: another renderer's image (repeat for several)
@@ -94,6 +98,7 @@ def parse(argv):
     p.add_argument("--cache")
     p.add_argument("--keep-renders", action="store_true")
     p.add_argument("--seed-offset", default="0")
+    p.add_argument("--family-size", type=_positive("--family-size"))
     p.add_argument("--image", action="append", default=[])
     p.add_argument("--scene")
     p.add_argument("--quiet", action="store_true")

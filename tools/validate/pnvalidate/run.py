@@ -4,6 +4,7 @@ report.html and the console summary.
 """
 import datetime
 import glob
+import math
 import os
 import resource
 import signal
@@ -67,6 +68,7 @@ def validate(args, argv, bindir, source_dir, version):
     cache = steps.ReferenceCache(runner, cache_dir, threads=args.cpus)
     budget = bud.restrict(bud.get(args.budget), args.estimators, args.patterns)
     budget.seed_offset = args.seed_offset
+    budget.family_size = args.family_size or 0
     report = {
         "format": "penumbra-validate/1",
         "command": " ".join(["penumbra", "validate"] + list(argv)),
@@ -89,6 +91,8 @@ def validate(args, argv, bindir, source_dir, version):
         _canonical(args, runner, cache, budget, source_dir, out, report)
     report["budget"]["family_alpha"] = budget.family_alpha
     report["budget"]["gate_alpha"] = budget.gate_alpha
+    report["budget"]["family_tests"] = round(math.log(1.0 - budget.family_alpha) / math.log(1.0 - budget.gate_alpha)) \
+        if 0 < budget.gate_alpha < 1 else None
     report["wall_seconds"] = time.monotonic() - t0
     # CPU time of every step (children): the run's cost independent of other load on the machine
     report["cpu_seconds"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime + \
