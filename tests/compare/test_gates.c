@@ -222,6 +222,19 @@ static void test_batch(void **state)
 }
 
 
+/* One-channel images of w x h pixels with a variance layer. */
+static pn_cmp_images mono(int w, int h, const float *ref, const float *test, const float *var)
+{
+    pn_cmp_images im = {0};
+    im.width = w;
+    im.height = h;
+    im.nchan = 1;
+    im.ref = ref;
+    im.test = test;
+    im.test_var = var;
+    return im;
+}
+
 /* The exact Poisson tail (cmp_gates.h), against scipy.stats.poisson/norm 1.10:
  * norm.isf(poisson.sf(n - 1, lam)) above the mean, -norm.isf(poisson.cdf(n, lam)) below. */
 static void test_poisson_z(void **state)
@@ -242,12 +255,7 @@ static void test_poisson_block(void **state)
 {
     (void)state;
     const float ref[4] = {6.6e-5f, 0, 0, 0}, test[4] = {0.004f, 0, 0, 0}, var[4] = {1.6e-5f, 0, 0, 0};
-    pn_cmp_images im = {0};
-    im.width = im.height = 2;
-    im.nchan = 1;
-    im.ref = ref;
-    im.test = test;
-    im.test_var = var;
+    pn_cmp_images im = mono(2, 2, ref, test, var);
     pn_stat_opts o;
     pn_stat_opts_default(&o);
     o.block = 2;
@@ -298,12 +306,7 @@ static void test_variance_gate(void **state)
     const int want_pass[3] = {1, 0, 0};
     for (int s = 0; s < 3; s++) {
         for (int i = 0; i < N; i++) ref[i] = 1.0f, var[i] = (float)(sd * sd * scale[s]);
-        pn_cmp_images im = {0};
-        im.width = im.height = W;
-        im.nchan = 1;
-        im.ref = ref;
-        im.test = test;
-        im.test_var = var;
+        pn_cmp_images im = mono(W, W, ref, test, var);
         pn_stat_opts o;
         pn_stat_opts_default(&o);
         o.block = 4;
@@ -345,12 +348,7 @@ static void test_classes(void **state)
         cls[i] = (unsigned char)(i % W < W / 2 ? 1 : 2);
         if (cls[i] == 2) test[i] += 0.03f;
     }
-    pn_cmp_images im = {0};
-    im.width = im.height = W;
-    im.nchan = 1;
-    im.ref = ref;
-    im.test = test;
-    im.test_var = var;
+    pn_cmp_images im = mono(W, W, ref, test, var);
     im.classes = cls;
     pn_stat_opts o;
     pn_stat_opts_default(&o);
