@@ -11,13 +11,17 @@ of --replicates 8; fixed: a batch of 8 seeds with --correlated-pixels), with eve
 nominal per-gate alpha A (default 0.05, so that a rate is measurable from ~1000 trials; validate
 runs the same gates at its Sidak-split alpha of ~1e-4).
 
-Counted per gate: how many comparisons it failed. Reported with the binomial 99 % band of the
-nominal rate for that many trials. global, block_max and block_chi2 are exact tests at their
-alpha (Sidak over channels or blocks), so each rate should sit inside the band; the variance gate
-fails only when mean z_b^2 is outside [0.8, 1.25] AND improbable at alpha, and blocks scored by the
-exact Poisson tail are conservative, so their rate may sit below the band (never above).
-Writes WORKDIR/false_alarms.json and WORKDIR/false_alarms.md; exit 1 when a rate is above its
-band's upper end (or a calibrated gate below its lower end), 2 on bad usage.
+Counted per gate and per scene kind: how many comparisons it failed, with the binomial 99 % band
+of the nominal rate for that many trials. The nominal rate depends on the scene's channels: the
+gates take Sidak over channels, which is exact for independent channels and gives
+1 - (1 - alpha)^(1/3) = alpha / 3 (about) when the three channels are one image three times (a
+grey scene: every light and albedo grey), so grey scenes are checked against that rate and
+coloured ones (two_lights) against "at most alpha". global, block_max and block_chi2 are exact
+tests at those rates; the variance gate is two one-sided tests (at most twice the rate), and
+fails only when mean z_b^2 is also outside [0.8, 1.25]; blocks scored by the exact Poisson tail
+are conservative. Writes WORKDIR/false_alarms.json and WORKDIR/false_alarms.md; exit 1 when a
+rate is above its band's upper end (or an exact gate of the grey scenes below its lower end),
+2 on bad usage. --reanalyse rebuilds the table from WORKDIR/false_alarms.json without running.
 """
 import argparse
 import concurrent.futures as cf
@@ -37,6 +41,7 @@ RES = (64, 64)
 RAYS = 16
 K = 8
 EXACT_GATES = ("global", "block_max", "block_chi2")
+GREY = {"soft_shadow": True, "large_light_near": True, "two_lights": False}
 
 
 def sh(args):
@@ -110,7 +115,12 @@ def main():
     ap.add_argument("--per-class", type=int, default=34)
     ap.add_argument("--alpha", type=float, default=0.05)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--reanalyse", action="store_true")
     args = ap.parse_args()
+    if args.reanalyse:
+        with open(os.path.join(args.work, "false_alarms.json")) as f:
+            old = json.load(f)
+        return report(args, old["per_class_failures"], old["per_class"], old["errors"], old["seconds"], old["alpha"])
     os.makedirs(os.path.join(args.work, "r"), exist_ok=True)
     t0 = time.time()
     refs = {}
@@ -125,7 +135,7 @@ def main():
                 sys.exit("reference %s failed: %s" % (name, err.strip()))
         refs[name] = {"exr": exr, "classes": cls}
     trials = [(e, p, s) for e in ESTIMATORS for p in PATTERNS for s in range(1, args.per_class + 1)]
-    counts, n, per_class, errors = {}, {}, {}, []
+    per_class, errors = {}, []
     with cf.ThreadPoolExecutor(args.jobs) as ex:
         futs = [ex.submit(one, args, e, p, s, refs[SCENES[e]]) for e, p, s in trials]
         for (e, p, s), f in zip(trials, futs):
@@ -134,38 +144,55 @@ def main():
                 errors.append("%s: %s" % (tag, (err or "").strip().splitlines()[-1:]))
                 continue
             for g, ok in gates.items():
-                n[g] = n.get(g, 0) + 1
-                counts[g] = counts.get(g, 0) + (0 if ok else 1)
                 pc = per_class.setdefault("%s/%s" % (e, p), {})
                 pc[g] = pc.get(g, 0) + (0 if ok else 1)
+    return report(args, per_class, args.per_class, errors, time.time() - t0, args.alpha)
+
+
+def report(args, per_class, per, errors, seconds, alpha):
+    """The table: per gate and scene kind (grey / coloured), false alarms against the band of
+    the nominal rate (see the module doc)."""
+    counts, n = {}, {}
+    for cls, gates in per_class.items():
+        est, pat = cls.split("/")
+        kind = "grey" if GREY[SCENES[est]] else "coloured"
+        for g, k in gates.items():
+            # block_chi2 and variance are not gated for fixed patterns (correlated pixels)
+            counts[(g, kind)] = counts.get((g, kind), 0) + k
+            n[(g, kind)] = n.get((g, kind), 0) + per
+    a3 = 1.0 - (1.0 - alpha) ** (1.0 / 3.0)
     rows, bad = [], []
-    for g in sorted(n):
-        lo, hi = binom_band(n[g], args.alpha)
-        rate = counts[g] / n[g]
-        exact = g in EXACT_GATES
-        ok = counts[g] <= hi and (counts[g] >= lo or not exact)
-        if g == "pixel_gross":  # a fraction rule with its own fixed limit, not an alpha-level test
-            ok = True
-        rows.append({"gate": g, "trials": n[g], "false_alarms": counts[g], "rate": rate,
-                     "nominal": args.alpha, "band99": [lo, hi], "exact_test": exact, "ok": ok})
+    for (g, kind) in sorted(n):
+        if g == "pixel_gross":
+            nominal, exact = None, False   # a fraction rule with its own fixed limit
+        else:
+            nominal = a3 if kind == "grey" else alpha
+            if g == "variance":
+                nominal *= 2.0
+            exact = g in EXACT_GATES and kind == "grey"
+        c, m = counts[(g, kind)], n[(g, kind)]
+        lo, hi = binom_band(m, nominal) if nominal else (0, m)
+        ok = c <= hi and (c >= lo or not exact)
+        rows.append({"gate": g, "scenes": kind, "trials": m, "false_alarms": c, "rate": c / m,
+                     "nominal": nominal, "exact_test": exact, "band99": [lo, hi], "ok": ok})
         if not ok:
-            bad.append(g)
-    out = {"alpha": args.alpha, "per_class": args.per_class, "resolution": list(RES), "shadow_rays": RAYS,
+            bad.append("%s (%s)" % (g, kind))
+    out = {"alpha": alpha, "per_class": per, "resolution": list(RES), "shadow_rays": RAYS,
            "replicates_or_batch": K, "scenes": SCENES, "gates": rows, "per_class_failures": per_class,
-           "errors": errors, "seconds": time.time() - t0}
+           "errors": errors, "seconds": seconds}
     with open(os.path.join(args.work, "false_alarms.json"), "w") as f:
         json.dump(out, f, indent=2)
-    md = ["| gate | comparisons | false alarms | rate | nominal | binomial 99 % band | |",
-          "|---|---|---|---|---|---|---|"]
+    md = ["| gate | scenes | comparisons | false alarms | rate | nominal | binomial 99 % band | |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        md.append("| %s | %d | %d | %.4f | %.3g%s | %d-%d | %s |" % (
-            r["gate"], r["trials"], r["false_alarms"], r["rate"], r["nominal"],
-            "" if r["exact_test"] else " (at most)", r["band99"][0], r["band99"][1],
-            "ok" if r["ok"] else "OUT"))
+        nom = "-" if r["nominal"] is None else ("%.4f" % r["nominal"]) + ("" if r["exact_test"] else " (at most)")
+        md.append("| %s | %s | %d | %d | %.4f | %s | %d-%d | %s |" % (
+            r["gate"], r["scenes"], r["trials"], r["false_alarms"], r["rate"], nom,
+            r["band99"][0], r["band99"][1], "ok" if r["ok"] else "OUT"))
     with open(os.path.join(args.work, "false_alarms.md"), "w") as f:
         f.write("\n".join(md) + "\n")
     print("\n".join(md))
-    print("%d comparisons, %d errors, %.0f s" % (len(trials), len(errors), out["seconds"]))
+    print("%d comparisons, %d errors, %.0f s" % (sum(per for _ in per_class), len(errors), seconds))
     for e in errors[:5]:
         print("error: " + e)
     if bad or errors:
