@@ -44,8 +44,23 @@ else()
   message(STATUS "Embree 3 not found: no Embree visibility back-end")
 endif()
 
+# Open MPI: `mpirun -n N penumbra render|reference` (src/mpi/). Optional: without it no
+# penumbra-mpi is built and everything else is unchanged.
+option(PENUMBRA_MPI "Build penumbra-mpi when MPI is found" ON)
+if(PENUMBRA_MPI)
+  find_package(MPI COMPONENTS C QUIET)
+endif()
+if(MPI_C_FOUND)
+  message(STATUS "MPI ${MPI_C_VERSION}: penumbra-mpi enabled")
+else()
+  message(STATUS "MPI not found: no penumbra-mpi")
+endif()
+
 enable_testing()
 add_subdirectory(src)
 add_subdirectory(reference)
+if(MPI_C_FOUND)
+  add_subdirectory(src/mpi)
+endif()
 add_subdirectory(tools)
 add_subdirectory(tests)

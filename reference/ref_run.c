@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "camera.h"
+#include "ref_dist.h"
 
 typedef struct image_job {
     const pn_ref_scene *rs;
@@ -23,7 +24,9 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
     return rc;
 }
 
-int pn_ref_render(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, pn_par_report *rep, pn_error *err) {
+/* One process (d NULL) or one rank of a distributed run. */
+static int render_image(pn_dist *d, const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, pn_par_report *rep,
+                        pn_error *err) {
     const pn_scene *sc = rs->scene;
     if (pn_image_alloc(img, sc->film.width, sc->film.height, true, err)) return -1;
     image_job job = {rs, {0}};
@@ -34,13 +37,23 @@ int pn_ref_render(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, 
         pn_image_free(img);
         return pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory for %zu pixels", n);
     }
-    int rc = pn_par_run(n, 3, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
+    int rc = d ? pn_par_run_dist(d, n, 3, procs, "reference", pixel_item, &job, rgb, rep, err)
+               : pn_par_run(n, 3, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
     if (!rc)
         for (size_t i = 0; i < 3 * n; i++) img->rgb[i] = (float)rgb[i];
     else
         pn_image_free(img);
     free(rgb);
     return rc;
+}
+
+int pn_ref_render(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, pn_par_report *rep, pn_error *err) {
+    return render_image(NULL, rs, procs, quiet, img, rep, err);
+}
+
+int pn_ref_render_dist(pn_dist *d, const pn_ref_scene *rs, int procs, pn_image *img, pn_par_report *rep,
+                       pn_error *err) {
+    return render_image(d, rs, procs, true, img, rep, err);
 }
 
 typedef struct probe_job {
@@ -58,4 +71,10 @@ int pn_ref_probe_values(const pn_ref_scene *rs, const pn_probe *probes, size_t n
                         pn_par_report *rep, pn_error *err) {
     probe_job job = {rs, probes};
     return pn_par_run(n, 3 * rs->scene->nlights, procs, quiet, "reference probes", probe_item, &job, E, rep, err);
+}
+
+int pn_ref_probe_values_dist(pn_dist *d, const pn_ref_scene *rs, const pn_probe *probes, size_t n, int procs,
+                             double *E, pn_par_report *rep, pn_error *err) {
+    probe_job job = {rs, probes};
+    return pn_par_run_dist(d, n, 3 * rs->scene->nlights, procs, "reference probes", probe_item, &job, E, rep, err);
 }

@@ -12,10 +12,12 @@
 #include "atomic_file.h"
 #include "cli.h"
 #include "commands.h"
+#include "dist.h"
 #include "exr_io.h"
 #include "png_io.h"
 #include "probes.h"
 #include "render.h"
+#include "render_dist.h"
 
 static const char usage[] =
     "usage: penumbra render SCENE.json -o OUT.exr [options]\n"
@@ -360,7 +362,17 @@ static json_t *work_json(const pn_render_stats *st, bool partial) {
                      (json_int_t)st->non_finite_pixels);
 }
 
-int pn_cmd_render(int argc, char **argv, pn_error *err) {
+int pn_cmd_render(int argc, char **argv, pn_error *err) { return pn_cmd_render_dist(argc, argv, NULL, err); }
+
+/* The identity every rank of a distributed run must share (dist.h): what it renders. */
+static void run_identity(const pn_scene *sc, const pn_world *world, const pn_probe *probes, size_t nprobes,
+                         char *buf, size_t len) {
+    snprintf(buf, len, "scene %s, film %dx%d, %zu probes %016llx, visibility %s", sc->hash, sc->film.width,
+             sc->film.height, nprobes, (unsigned long long)pn_dist_hash(probes, nprobes * sizeof *probes),
+             pn_visibility_name(pn_world_visibility(world)));
+}
+
+int pn_cmd_render_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
     render_args a;
     char *cmd = command_line(argc, argv); /* before getopt permutes argv */
     if (parse_args(argc, argv, &a, err)) {
@@ -368,12 +380,15 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         return -1;
     }
     pn_scene sc;
-    if (pn_scene_load(a.scene, &sc, err)) {
+    int load_rc = pn_scene_load(a.scene, &sc, err);
+    if (pn_dist_check(d, "loading the scene", load_rc, load_rc ? NULL : sc.hash, err)) {
+        if (!load_rc) pn_scene_free(&sc);
         free(cmd);
         return -1;
     }
     apply_overrides(&a, &sc);
-    int threads = a.threads > 0 ? a.threads : pn_cli_default_threads();
+    int threads = a.threads > 0 ? a.threads : d ? d->default_threads : pn_cli_default_threads();
+    bool root = !d || d->rank == 0; /* the process that writes the outputs */
     pn_world *world = NULL;
     pn_integrator it;
     bool it_ok = false;
@@ -391,20 +406,31 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     memset(&out, 0, sizeof out);
     if (!json_path || !cmd) {
         pn_error_set(err, PN_EXIT_RUNTIME, "out of memory");
-        goto done;
+        goto set_up_failed;
     }
-    if (a.probes && pn_probes_load(a.probes, &probes, &nprobes, err)) goto done;
+    if (a.probes && pn_probes_load(a.probes, &probes, &nprobes, err)) goto set_up_failed;
     pn_mem_estimate mem;
     render_memory(&sc, &a, nprobes, threads, &mem);
-    if (pn_mem_check(&mem, a.max_memory, a.max_memory_given, err)) goto done;
-    if (pn_world_build_ex(&sc, a.visibility, &world, err)) goto done;
-    if (pn_integrator_init(&it, &sc, world, &sc.render, a.disk_warp, a.tri_warp, err)) goto done;
+    if (pn_mem_check(&mem, a.max_memory, a.max_memory_given, err)) goto set_up_failed;
+    if (pn_world_build_ex(&sc, a.visibility, &world, err)) goto set_up_failed;
+    if (pn_integrator_init(&it, &sc, world, &sc.render, a.disk_warp, a.tri_warp, err)) goto set_up_failed;
     it.sa_switch_ratio = a.sa_switch;
     it_ok = true;
     if (a.partial) install_partial_handler();
-    else pn_atomic_install_signal_cleanup();
+    else if (root) pn_atomic_install_signal_cleanup(); /* the other ranks write no file */
     const char *paths[OUT_COUNT] = {a.out, a.png, json_path};
-    if (outputs_begin(&out, paths, err)) goto done;
+    if (root && outputs_begin(&out, paths, err)) goto set_up_failed;
+    if (d) {
+        /* Every rank checks in with what it is about to render (dist.h). */
+        char identity[256];
+        run_identity(&sc, world, probes, nprobes, identity, sizeof identity);
+        if (pn_dist_check(d, "setting up", 0, identity, err)) goto done;
+    }
+    if (0) {
+    set_up_failed:
+        pn_dist_check(d, "setting up", -1, NULL, err);
+        goto done;
+    }
     if (it.bias.text && !a.quiet)
         fprintf(stderr, "penumbra render: WARNING: planted bias active (PENUMBRA_PLANT_BIAS=%s): output is wrong on purpose\n", it.bias.text);
     meta = json_pack("{s:s, s:s, s:s, s:s, s:o}", "format", "penumbra-render/1", "command", cmd, "scene", a.scene,
@@ -418,7 +444,10 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
             pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu probes", nprobes);
             goto done;
         }
-        if (pn_render_probes(&it, probes, nprobes, threads, a.quiet, E, se, &st, err)) goto done;
+        if (d ? pn_render_probes_dist(d, &it, probes, nprobes, threads, true, E, se, &st, err)
+              : pn_render_probes(&it, probes, nprobes, threads, a.quiet, E, se, &st, err))
+            goto done;
+        if (!root) goto other_rank;
         if (write_probes_csv(&out.f[OUT_MAIN], probes, nprobes, E, se, err)) goto done;
         json_object_set_new(meta, "probes", json_pack("{s:s, s:I}", "file", a.probes, "count", (json_int_t)nprobes));
         json_object_update_new(meta, stats_json(&st, threads));
@@ -426,7 +455,10 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         json_object_set_new(meta, "non_finite_probes", json_integer((json_int_t)st.non_finite_pixels));
         report_non_finite(&st, 0, true);
     } else {
-        if (pn_render_image(&it, threads, a.quiet, &img, &st, err)) goto done;
+        if (d ? pn_render_image_dist(d, &it, threads, true, &img, &st, err)
+              : pn_render_image(&it, threads, a.quiet, &img, &st, err))
+            goto done;
+        if (!root) goto other_rank;
         partial = st.items_done < st.items_total;
         char seed[32], done_text[64];
         snprintf(seed, sizeof seed, "%llu", (unsigned long long)sc.render.seed);
@@ -451,7 +483,14 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
         json_object_set_new(meta, "outputs", json_pack("{s:s, s:s?}", "exr", a.out, "png", a.png));
         report_non_finite(&st, img.width, false);
     }
+    if (d) json_object_set_new(meta, "distributed", pn_dist_json(d));
     if (write_json(&out.f[OUT_JSON], meta, err) || outputs_commit(&out, err)) goto done;
+    if (d && partial && !interrupted_by) {
+        pn_error_set(err, PN_EXIT_INTERRUPTED, "another rank was interrupted: wrote a PARTIAL image %s (%llu of %llu "
+                     "tiles; marked penumbra:partial, not comparable)", a.out, (unsigned long long)st.items_done,
+                     (unsigned long long)st.items_total);
+        goto done;
+    }
     if (interrupted_by) {
         /* Only with --partial-on-interrupt: otherwise the signal ended the process already. */
         if (partial)
@@ -468,6 +507,7 @@ int pn_cmd_render(int argc, char **argv, pn_error *err) {
     if (!a.quiet)
         fprintf(stderr, "penumbra render: %s (%.3f s, %.1f M shadow rays/s)\n", a.out, st.wall_s,
                 st.wall_s > 0 ? 1e-6 * (double)st.shadow_rays / st.wall_s : 0.0);
+other_rank:
     rc = 0;
 done:
     outputs_abort(&out);

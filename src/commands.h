@@ -7,4 +7,8 @@
 
 int pn_cmd_render(int argc, char **argv, pn_error *err);
 
+/* The same, as one rank of a distributed run (dist.h; NULL: one process, as pn_cmd_render). */
+struct pn_dist;
+int pn_cmd_render_dist(int argc, char **argv, struct pn_dist *d, pn_error *err);
+
 #endif

@@ -2,6 +2,7 @@
  * compare: OpenImageIO) are separate executables next to this one, run by exec, so this binary
  * starts fast and links neither. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -26,6 +27,15 @@ static const sibling siblings[] = {
     {"validate", "penumbra-validate"},
 };
 
+/* The ranks of the MPI job this process was started in by a launcher (mpirun sets
+ * OMPI_COMM_WORLD_SIZE, Hydra and Slurm PMI_SIZE), or 0. render and reference then run as one
+ * rank each in penumbra-mpi (src/mpi/), so this binary itself never links or starts MPI. */
+static int launcher_ranks(void) {
+    const char *v = getenv("OMPI_COMM_WORLD_SIZE");
+    if (!v) v = getenv("PMI_SIZE");
+    return v ? atoi(v) : 0;
+}
+
 int main(int argc, char **argv) {
     if (argc < 2) {
         fputs("penumbra: missing command (see penumbra --help)\n", stderr);
@@ -38,6 +48,16 @@ int main(int argc, char **argv) {
     pn_error err = {0};
     const char *cmd = argv[1];
     int rc = -1;
+    int ranks = (strcmp(cmd, "render") == 0 || strcmp(cmd, "reference") == 0) ? launcher_ranks() : 0;
+    if (ranks > 0) {
+        pn_cli_exec_sibling("penumbra-mpi", argc, argv, &err); /* returns only when it cannot */
+        if (ranks > 1) {
+            fprintf(stderr, "penumbra %s: started as %d MPI ranks, but this build has no MPI support (%s); "
+                            "every rank would do the whole run\n", cmd, ranks, err.msg);
+            return PN_EXIT_BAD_INPUT;
+        }
+        pn_error_clear(&err); /* one rank: the usual single process */
+    }
     if (strcmp(cmd, "render") == 0) {
         rc = pn_cmd_render(argc - 1, argv + 1, &err);
     } else {

@@ -30,6 +30,8 @@ static atomic_bool stop_flag;
 
 void pn_render_request_stop(void) { atomic_store(&stop_flag, true); }
 
+bool pn_render_stop_requested(void) { return atomic_load(&stop_flag); }
+
 static double now(clockid_t id) {
     struct timespec ts;
     clock_gettime(id, &ts);
@@ -61,6 +63,7 @@ typedef struct job {
     uint64_t pixel_n;     /* spp 1: the usual sample count of a pixel, and its reciprocals */
     double inv_n, inv_n1; /* (pn_accum3_moments_inv; 0 when pixel_n < 2) */
     unsigned char *done;  /* done[item] = 1 once the item is finished (each written by one thread) */
+    const pn_render_source *src; /* NULL: every item, claimed from next */
     _Alignas(64) pn_progress progress; /* its counter is written each tile: a line of its own */
 } job;
 
@@ -379,10 +382,15 @@ static void run_probe_block(job *jb, size_t b, tile_counts *tc) {
  * or a stop was requested. */
 static bool run_next(job *jb, tile_counts *tc) {
     if (atomic_load(&stop_flag)) return false;
-    size_t t = atomic_fetch_add(&jb->next, 1);
-    if (t >= jb->nitems) return false;
+    size_t t;
+    if (jb->src) {
+        if (jb->src->claim(jb->src->ctx, &t) != 1 || t >= jb->nitems) return false;
+    } else if ((t = atomic_fetch_add(&jb->next, 1)) >= jb->nitems) {
+        return false;
+    }
     if (jb->img) run_tile(jb, t, tc);
     else run_probe_block(jb, t, tc);
+    if (jb->src && jb->src->finished) jb->src->finished(jb->src->ctx, t);
     return true;
 }
 
@@ -478,6 +486,11 @@ static void job_init(job *jb, const pn_integrator *it, size_t nitems, uint64_t u
 
 int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *out, pn_render_stats *st,
                     pn_error *err) {
+    return pn_render_image_from(it, threads, quiet, NULL, out, st, err);
+}
+
+int pn_render_image_from(const pn_integrator *it, int threads, bool quiet, const pn_render_source *src,
+                         pn_image *out, pn_render_stats *st, pn_error *err) {
     const pn_scene *scene = it->scene;
     int64_t plant;
     if (planted_pixel(scene->film.width, scene->film.height, &plant, err)) return -1;
@@ -494,6 +507,7 @@ int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *
     jb.tiles_x = tiles_x;
     jb.img = out;
     jb.plant = plant;
+    jb.src = src;
     if (!(jb.done = calloc(jb.nitems, 1))) {
         pn_team_end(&team);
         pn_image_free(out);
@@ -527,6 +541,12 @@ int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *
 
 int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, int threads, bool quiet,
                      double (*E)[3], double (*se)[3], pn_render_stats *st, pn_error *err) {
+    return pn_render_probes_from(it, probes, n, threads, quiet, NULL, E, se, st, err);
+}
+
+int pn_render_probes_from(const pn_integrator *it, const pn_probe *probes, size_t n, int threads, bool quiet,
+                          const pn_render_source *src, double (*E)[3], double (*se)[3], pn_render_stats *st,
+                          pn_error *err) {
     int64_t plant;
     if (planted_pixel(n > 0 ? (int)(n < PN_MAX_PROBES ? n : PN_MAX_PROBES) : 1, 1, &plant, err)) return -1;
     job jb;
@@ -536,6 +556,7 @@ int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, 
     jb.E = E;
     jb.se = se;
     jb.plant = plant;
+    jb.src = src;
     st->variance_estimator = "pooled";
     if (!(jb.done = calloc(jb.nitems ? jb.nitems : 1, 1)))
         return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for %zu probe blocks", jb.nitems);

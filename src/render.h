@@ -65,6 +65,25 @@ void pn_render_request_stop(void);
 int pn_render_image(const pn_integrator *it, int threads, bool quiet, pn_image *out, pn_render_stats *st,
                     pn_error *err);
 
+/* True once pn_render_request_stop() was called in this process. */
+bool pn_render_stop_requested(void);
+
+/* Where the items (tiles, probe blocks) of a render come from when this process renders only
+ * some of them (a distributed run, render_dist.h): claim gives the next item (1) or says there
+ * is none left (0); finished is told each item done. Both are called from every worker thread.
+ * With a source, the counts and items_done in *st are this process's part only. */
+typedef struct pn_render_source {
+    int (*claim)(void *ctx, size_t *item);
+    void (*finished)(void *ctx, size_t item);
+    void *ctx;
+} pn_render_source;
+
+int pn_render_image_from(const pn_integrator *it, int threads, bool quiet, const pn_render_source *src,
+                         pn_image *out, pn_render_stats *st, pn_error *err);
+int pn_render_probes_from(const pn_integrator *it, const pn_probe *probes, size_t n, int threads, bool quiet,
+                          const pn_render_source *src, double (*E)[3], double (*se)[3], pn_render_stats *st,
+                          pn_error *err);
+
 /* E[i] and its standard error se[i] (RGB) at each probe, with spp x shadow_rays samples. */
 int pn_render_probes(const pn_integrator *it, const pn_probe *probes, size_t n, int threads, bool quiet,
                      double (*E)[3], double (*se)[3], pn_render_stats *st, pn_error *err);
