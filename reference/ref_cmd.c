@@ -182,7 +182,7 @@ int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
     }
     pn_scene sc;
     int load_rc = pn_scene_load(a.scene, &sc, err);
-    if (pn_dist_check(d, "loading the scene", load_rc, load_rc ? NULL : sc.hash, err)) {
+    if (pn_dist_check(d, "the scene", load_rc, load_rc ? NULL : sc.hash, err)) {
         if (!load_rc) pn_scene_free(&sc);
         return -1;
     }
@@ -223,11 +223,11 @@ int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
         snprintf(identity, sizeof identity, "scene %s, film %dx%d, %zu probes %016llx, exact %d", sc.hash,
                  sc.film.width, sc.film.height, nprobes,
                  (unsigned long long)pn_dist_hash(probes, nprobes * sizeof *probes), (int)a.exact);
-        if (pn_dist_check(d, "setting up", 0, identity, err)) goto done;
+        if (pn_dist_check(d, "the set-up", 0, identity, err)) goto done;
     }
     if (0) {
     set_up_failed:
-        pn_dist_check(d, "setting up", -1, NULL, err);
+        pn_dist_check(d, "the set-up", -1, NULL, err);
         goto done;
     }
     pn_par_report rep;

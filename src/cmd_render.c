@@ -381,7 +381,7 @@ int pn_cmd_render_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
     }
     pn_scene sc;
     int load_rc = pn_scene_load(a.scene, &sc, err);
-    if (pn_dist_check(d, "loading the scene", load_rc, load_rc ? NULL : sc.hash, err)) {
+    if (pn_dist_check(d, "the scene", load_rc, load_rc ? NULL : sc.hash, err)) {
         if (!load_rc) pn_scene_free(&sc);
         free(cmd);
         return -1;
@@ -424,11 +424,11 @@ int pn_cmd_render_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
         /* Every rank checks in with what it is about to render (dist.h). */
         char identity[256];
         run_identity(&sc, world, probes, nprobes, identity, sizeof identity);
-        if (pn_dist_check(d, "setting up", 0, identity, err)) goto done;
+        if (pn_dist_check(d, "the set-up", 0, identity, err)) goto done;
     }
     if (0) {
     set_up_failed:
-        pn_dist_check(d, "setting up", -1, NULL, err);
+        pn_dist_check(d, "the set-up", -1, NULL, err);
         goto done;
     }
     if (it.bias.text && !a.quiet)

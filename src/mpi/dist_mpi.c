@@ -132,7 +132,7 @@ static int agree(pn_dist *d, const char *what, int status, const pn_error *mine,
         for (int r = 1; r < d->size && !v.status; ++r)
             if (strcmp(all[r].identity, all[0].identity) != 0) {
                 v.status = PN_EXIT_BAD_INPUT;
-                snprintf(v.msg, sizeof v.msg, "rank %d differs from rank 0 %s: '%.200s' vs '%.200s'", r, what,
+                snprintf(v.msg, sizeof v.msg, "rank %d differs from rank 0 in %s: '%.200s' vs '%.200s'", r, what,
                          all[r].identity, all[0].identity);
             }
         free(all);

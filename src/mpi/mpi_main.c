@@ -3,12 +3,14 @@
  * binary with the same command line, then runs the command on the shared loop (dist.h). */
 #define _GNU_SOURCE
 #include <fcntl.h>
+#include <signal.h>
 #include <mpi.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "atomic_file.h"
 #include "cli.h"
 #include "commands.h"
 #include "dist_mpi.h"
@@ -43,6 +45,36 @@ static uint64_t exe_digest(void) {
         for (ssize_t i = 0; i < n; ++i) h = (h ^ (unsigned char)buf[i]) * 1099511628211ull;
     close(fd);
     return h;
+}
+
+/* SIGINT/SIGTERM: under mpirun mostly its way of ending the job when another rank failed
+ * (its own message names the rank). Rank 0 removes its temp files and says so in one line;
+ * the others have no file and stay quiet. Async-signal-safe: unlink, write, _exit. */
+static const char *sig_line = "";
+
+static void on_signal(int sig) {
+    (void)sig;
+    pn_atomic_unlink_all_live();
+    size_t n = strlen(sig_line);
+    if (n && write(STDERR_FILENO, sig_line, n) < 0) n = 0;
+    _exit(PN_EXIT_INTERRUPTED);
+}
+
+static void install_signal_line(int rank, const char *cmd) {
+    static char line[256];
+    if (rank == 0)
+        snprintf(line, sizeof line, "penumbra %s: stopped by a signal (mpirun ends every rank when one fails or "
+                 "the job is cancelled): no output written\n", cmd);
+    sig_line = line;
+    pn_atomic_install_signal_cleanup(); /* the commands' own later call is then a no-op */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaddset(&sa.sa_mask, SIGINT);
+    sigaddset(&sa.sa_mask, SIGTERM);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
 }
 
 static bool mpi_up;
@@ -93,6 +125,7 @@ int main(int argc, char **argv) {
         fprintf(stderr, "penumbra %s: out of memory\n", cmd);
         MPI_Abort(MPI_COMM_WORLD, PN_EXIT_RUNTIME);
     }
+    install_signal_line(d.rank, cmd);
     /* Same build, same command line on every rank (MPMD launches can mix them). */
     char lib[MPI_MAX_LIBRARY_VERSION_STRING];
     int liblen = 0;
@@ -103,7 +136,7 @@ int main(int argc, char **argv) {
     char identity[256];
     snprintf(identity, sizeof identity, "penumbra %s, %.60s, binary %016llx, command line %016llx", PN_BUILD_VERSION,
              lib, (unsigned long long)exe_digest(), (unsigned long long)cmdline);
-    int rc = pn_dist_check(&d, "in its binary or command line", 0, identity, &err);
+    int rc = pn_dist_check(&d, "the binary and command line", 0, identity, &err);
     if (!rc) rc = strcmp(cmd, "render") == 0 ? pn_cmd_render_dist(nargs, args, &d, &err)
                                              : pn_ref_cmd_dist(nargs, args, &d, &err);
     if (rc && err.msg[0]) {

@@ -1,0 +1,14 @@
+# Distributed runs over Open MPI (src/mpi/): only when penumbra-mpi is built.
+if(TARGET penumbra-mpi)
+  # A test-only build that reports another version: the binary-mismatch check must refuse it.
+  add_executable(penumbra-mpi-skew ${PROJECT_SOURCE_DIR}/src/mpi/mpi_main.c ${PROJECT_SOURCE_DIR}/src/mpi/dist_mpi.c)
+  target_link_libraries(penumbra-mpi-skew PRIVATE penumbra_reference penumbra_core MPI::MPI_C PkgConfig::JANSSON)
+  target_compile_definitions(penumbra-mpi-skew PRIVATE PN_VERSION="${PROJECT_VERSION}" PN_MPI_TEST_VERSION_SUFFIX="-skew")
+  add_test(NAME mpi_identity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_identity.sh
+           $<TARGET_FILE_DIR:penumbra> ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+  add_test(NAME mpi_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_faults.sh
+           $<TARGET_FILE_DIR:penumbra> ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE} $<TARGET_FILE:penumbra-mpi-skew>)
+  set_tests_properties(mpi_identity mpi_faults PROPERTIES LABELS "mpi" TIMEOUT 300)
+  # mpi_faults runs 3 ranks on the 2 cores: not beside the other MPI test.
+  set_tests_properties(mpi_faults PROPERTIES RUN_SERIAL ON)
+endif()
