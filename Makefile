@@ -19,7 +19,7 @@ demo: build
 	@bash tools/demo.sh $(BUILD)
 
 check: build
-	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE "full|povray-full|fuzz-long"
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE "full|povray-full|fuzz-long|mpi-scaling"
 
 bench: build
 	@bash tools/bench.sh $(BUILD)

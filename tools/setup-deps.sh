@@ -7,7 +7,8 @@ PKGS=(build-essential cmake pkg-config
       libcgal-dev libgmp-dev libmpfr-dev
       libopenimageio-dev openimageio-tools python3-openimageio
       python3-numpy python3-scipy python3-matplotlib
-      fonts-dejavu-core povray libembree-dev clang libclang-rt-14-dev valgrind)
+      fonts-dejavu-core povray libembree-dev clang libclang-rt-14-dev valgrind
+      openmpi-bin libopenmpi-dev python3-mpi4py)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

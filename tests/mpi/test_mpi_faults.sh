@@ -13,11 +13,13 @@ LONG=(render s.json -o o.exr --resolution 512x512 --spp 64 --quiet --threads 1)
 SHORT=(render s.json -o o.exr --resolution 32x32 --spp 2 --quiet --threads 1)
 for r in 0 1 2; do mkdir -p "$T/d$r" && cp "$S" "$T/d$r/s.json"; done
 no_outputs() { ! ls -A "$1" | grep -qv '^s.json$'; } # nothing but the scene: no file, no temp file
+clean() { find "$T"/d[012] -mindepth 1 ! -name s.json -delete; } # each case starts from the scenes alone
 
 # expect_fail NAME REGEX -- mpirun args...: non-zero exit, rank 0's line matching REGEX, no output.
 expect_fail() {
   local name=$1 re=$2
   shift 3
+  clean
   (cd "$T/d0" && timeout $LIMIT "$@") >"$T/out" 2>"$T/err"
   local rc=$?
   if [ $rc -eq 0 ] || [ $rc -eq 124 ]; then bad "$name: exit $rc (124: hung); stderr: $(cat "$T/err")"; return; fi
@@ -48,6 +50,7 @@ expect_fail "command line" "rank 1 differs from rank 0 in the binary and command
   "${MPI[@]}" -n 1 -wdir "$T/d0" "$BIN/penumbra" "${SHORT[@]}" : -n 1 -wdir "$T/d1" "$BIN/penumbra" "${SHORT[@]}" --seed 7
 # The reference too.
 rm "$T/d1/s.json"
+clean
 (cd "$T/d0" && timeout $LIMIT "${MPI[@]}" -n 1 -wdir "$T/d0" "$BIN/penumbra" reference s.json -o r.exr --resolution 16x16 --quiet \
   : -n 1 -wdir "$T/d1" "$BIN/penumbra" reference s.json -o r.exr --resolution 16x16 --quiet) >"$T/out" 2>"$T/err"
 rc=$?
@@ -58,6 +61,7 @@ cp "$S" "$T/d1/s.json"
 # start_long ARGS...: the long render of 3 ranks in the background; waits until rank 0 has
 # begun its outputs (the temp files exist: every rank has checked in and the loop runs).
 start_long() {
+  clean
   (cd "$T/d0" && exec timeout $LIMIT "${MPI[@]}" -n 3 "$BIN/penumbra" "${LONG[@]}" "$@") >"$T/out" 2>"$T/err" &
   TP=$!
   for _ in $(seq 200); do ls -A "$T/d0" | grep -q '^\.o\.exr\.' && break; sleep 0.05; done
