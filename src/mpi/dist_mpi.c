@@ -30,6 +30,9 @@ enum { TAG_REQ = 11, TAG_CHUNK, TAG_BEAT, TAG_DONE, TAG_DATA, TAG_VERDICT };
 
 typedef struct mpi_impl {
     double timeout_s;
+    bool static_split; /* block b of min_chunk items is rank b % size's: no hand-out (measured in
+                          docs/scaling.md against the dynamic default) */
+    atomic_size_t static_k;
     const char *cmd; /* for messages: "render", "reference" */
     pthread_mutex_t mpi; /* every MPI call */
     /* The loop (start .. finish). */
@@ -257,6 +260,7 @@ static int start(pn_dist *d, size_t n, size_t min_chunk, int workers, bool (*sto
     m->n = n, m->min_chunk = min_chunk ? min_chunk : 1, m->stopped = stopped;
     m->next = 0, m->closing = false;
     m->cur_lo = m->cur_hi = 0, m->exhausted = false;
+    atomic_store(&m->static_k, 0);
     int32_t w = workers > 0 ? workers : 1, *all = calloc((size_t)d->size, sizeof *all);
     if (!all) return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory");
     MPI_Request req;
@@ -278,6 +282,13 @@ static int start(pn_dist *d, size_t n, size_t min_chunk, int workers, bool (*sto
 static int claim(pn_dist *d, size_t max, size_t *lo, size_t *hi) {
     mpi_impl *m = impl(d);
     if (max < 1) max = 1;
+    if (m->static_split) {
+        size_t b = (size_t)d->rank + atomic_fetch_add(&m->static_k, 1) * (size_t)d->size;
+        if (b >= (m->n + m->min_chunk - 1) / m->min_chunk) return 0;
+        *lo = b * m->min_chunk;
+        *hi = *lo + m->min_chunk < m->n ? *lo + m->min_chunk : m->n;
+        return 1;
+    }
     if (d->rank == 0) {
         dispense(m, max, lo, hi);
         return *hi > *lo;
@@ -436,13 +447,13 @@ static int finish(pn_dist *d, int status, const pn_error *mine, const void *blob
 
 static const pn_dist_ops mpi_ops = {agree, start, claim, finish};
 
-int pn_dist_mpi_init(pn_dist *d, const char *cmd, double timeout_s) {
+int pn_dist_mpi_init(pn_dist *d, const char *cmd, double timeout_s, bool static_split) {
     memset(d, 0, sizeof *d);
     MPI_Comm_rank(MPI_COMM_WORLD, &d->rank);
     MPI_Comm_size(MPI_COMM_WORLD, &d->size);
     mpi_impl *m = calloc(1, sizeof *m);
     if (!m) return -1;
-    m->timeout_s = timeout_s, m->cmd = cmd;
+    m->timeout_s = timeout_s, m->cmd = cmd, m->static_split = static_split;
     pthread_mutex_init(&m->mpi, NULL);
     pthread_mutex_init(&m->disp, NULL);
     pthread_mutex_init(&m->claim, NULL);

@@ -29,10 +29,12 @@
 #define DEFAULT_TIMEOUT_S 60.0
 
 static const char usage[] =
-    "usage: mpirun [-n N] penumbra render|reference ARGS... [--mpi-timeout S]\n"
+    "usage: mpirun [-n N] penumbra render|reference ARGS... [--mpi-timeout S] [--mpi-schedule X]\n"
     "  the command's own options (penumbra render --help, penumbra reference --help), plus\n"
     "  --mpi-timeout S   end the run when a rank gives no sign of life for S seconds\n"
-    "                    (also bounds the check-ins while the scene loads; default 60)\n";
+    "                    (also bounds the check-ins while the scene loads; default 60)\n"
+    "  --mpi-schedule X  dynamic (default: rank 0 hands out guided chunks) | static (rank r\n"
+    "                    takes tiles / point blocks r, r+N, ...; no hand-out, no balancing)\n";
 
 /* The executable's bytes, hashed: ranks must run the very same build. */
 static uint64_t exe_digest(void) {
@@ -93,6 +95,7 @@ int main(int argc, char **argv) {
     /* --mpi-timeout is ours: taken out, so the command (and its recorded command line) sees
      * exactly what one process would. */
     double timeout = DEFAULT_TIMEOUT_S;
+    bool static_split = false;
     char **args = calloc((size_t)argc + 1, sizeof *args);
     int nargs = 0;
     pn_error err;
@@ -105,6 +108,15 @@ int main(int argc, char **argv) {
                 fprintf(stderr, "penumbra %s: %s\n", cmd, v ? err.msg : "option --mpi-timeout needs a value");
                 return PN_EXIT_BAD_INPUT;
             }
+            continue;
+        }
+        if (strcmp(argv[i], "--mpi-schedule") == 0) {
+            const char *v = i + 1 < argc ? argv[++i] : "";
+            if (strcmp(v, "static") != 0 && strcmp(v, "dynamic") != 0) {
+                fprintf(stderr, "penumbra %s: --mpi-schedule: unknown value '%s' (expected dynamic|static)\n", cmd, v);
+                return PN_EXIT_BAD_INPUT;
+            }
+            static_split = strcmp(v, "static") == 0;
             continue;
         }
         args[nargs++] = argv[i];
@@ -121,7 +133,7 @@ int main(int argc, char **argv) {
         MPI_Abort(MPI_COMM_WORLD, PN_EXIT_RUNTIME);
     }
     pn_dist d;
-    if (pn_dist_mpi_init(&d, cmd, timeout)) {
+    if (pn_dist_mpi_init(&d, cmd, timeout, static_split)) {
         fprintf(stderr, "penumbra %s: out of memory\n", cmd);
         MPI_Abort(MPI_COMM_WORLD, PN_EXIT_RUNTIME);
     }

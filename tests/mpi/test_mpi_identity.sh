@@ -58,6 +58,11 @@ assert r["ranks"] == n and sum(r["rank_items"]) == 40 * 24 and ref["stats"]["poi
 PY
   done
 done
+# The static split (no hand-out) gives the same bytes too.
+d=$T/static3
+run "$d" "${MPI[@]}" -n 3 "$BIN/penumbra" "${R_IMG2[@]}" --threads 1 --mpi-schedule static || bad "static: $(cat "$d.log")"
+run "$d" "${MPI[@]}" -n 3 "$BIN/penumbra" "${F_REF[@]}" --threads 1 --mpi-schedule static || bad "static reference"
+for f in img2.exr ref.exr; do cmp -s "$T/one1/$f" "$d/$f" && ok || bad "static split: $f differs from one process's"; done
 # Under mpirun, work reached more than one rank (a run where rank 0 did everything would pass
 # the checks above without testing the gather): the 3-rank probe run of 5 blocks and the
 # reference of 960 points spread.
