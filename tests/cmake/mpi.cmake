@@ -1,4 +1,8 @@
 # Distributed runs over Open MPI (src/mpi/): only when penumbra-mpi is built.
+execute_process(COMMAND /usr/bin/python3 -c "import mpi4py" RESULT_VARIABLE PN_MPI4PY_RC OUTPUT_QUIET ERROR_QUIET)
+if(PN_MPI4PY_RC EQUAL 0)
+  set(PN_HAVE_MPI4PY ON)
+endif()
 if(TARGET penumbra-mpi)
   # A test-only build that reports another version: the binary-mismatch check must refuse it.
   add_executable(penumbra-mpi-skew ${PROJECT_SOURCE_DIR}/src/mpi/mpi_main.c ${PROJECT_SOURCE_DIR}/src/mpi/dist_mpi.c)
@@ -11,4 +15,11 @@ if(TARGET penumbra-mpi)
   set_tests_properties(mpi_identity mpi_faults PROPERTIES LABELS "mpi" TIMEOUT 300)
   # mpi_faults runs 3 ranks on the 2 cores: not beside the other MPI test.
   set_tests_properties(mpi_faults PROPERTIES RUN_SERIAL ON)
+endif()
+
+# penumbra validate under mpirun (tools/validate/pnvalidate/distribute.py, python3-mpi4py).
+if(TARGET penumbra-mpi AND PN_HAVE_MPI4PY)
+  add_test(NAME mpi_validate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_validate.sh
+           $<TARGET_FILE_DIR:penumbra> ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_validate PROPERTIES LABELS "mpi;validate" TIMEOUT 300 RUN_SERIAL ON)
 endif()

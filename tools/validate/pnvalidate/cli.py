@@ -29,6 +29,8 @@ estimator and gate); 2: bad input.
   --image FILE      external-image mode: another renderer's image (repeat for several)
   --scene FILE      the scene the --image files show
   --quiet           no progress lines (the summary and the report path are still printed)
+  --mpi             spread the steps over MPI ranks (also when started under mpirun):
+                    --jobs slots on every rank, the same report (docs/validate.md)
 See docs/validate.md.
 """ % (", ".join(bud.ESTIMATORS), ", ".join(bud.PATTERNS))
 
@@ -117,6 +119,9 @@ def parse(argv):
 
 
 def main(argv, bindir, source_dir, version):
+    from . import distribute
+    if distribute.wanted(argv):  # --mpi or under mpirun: rank 0 validates, the others run steps
+        return distribute.main(argv, lambda a: main(a, bindir, source_dir, version))
     try:
         args = parse(argv)
     except Usage as e:

@@ -12,7 +12,7 @@ import sys
 import time
 
 from . import budget as bud
-from . import convergence, experiment, external, plots, povcheck, report_html, steps
+from . import convergence, distribute, experiment, external, plots, povcheck, report_html, steps
 from .matrix import SceneRun, pilot, run_config
 from .runner import BadInput, Runner, parallel, write_json
 
@@ -52,6 +52,7 @@ def validate(args, argv, bindir, source_dir, version):
     log = os.path.join(out, "commands.log")
     open(log, "w").close()
     runner = Runner(bindir, log, args.quiet, args.threads)
+    distribute.attach(runner, args)  # under MPI: the commands spread over the ranks
 
     def stop(signum, frame):
         runner.cancel()
@@ -88,6 +89,9 @@ def validate(args, argv, bindir, source_dir, version):
     # CPU time of every step (children): the run's cost independent of other load on the machine
     report["cpu_seconds"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_utime + \
         resource.getrusage(resource.RUSAGE_CHILDREN).ru_stime
+    if runner.pool:  # under MPI: every rank's commands
+        report["distributed"] = runner.pool.stats()
+        report["cpu_seconds"] = sum(report["distributed"]["rank_cpu_seconds"])
     _verdict(report)
     write_json(os.path.join(out, "report.json"), report)
     report_html.write(report, os.path.join(out, "report.html"))

@@ -35,6 +35,7 @@ class Runner:
         self._total = 0
         self._procs = set()
         self.cancelled = False
+        self.pool = None  # under MPI (distribute.py): starts each command on some rank
 
     def exe(self, name):
         return os.path.join(self.bindir, name)
@@ -55,7 +56,8 @@ class Runner:
             raise StepError("interrupted")
         t0 = time.monotonic()
         try:
-            p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+            p = (self.pool.popen if self.pool else subprocess.Popen)(
+                args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         except OSError as e:
             raise StepError("%s: cannot run: %s" % (args[0], e.strerror))
         with self._lock:
