@@ -53,10 +53,16 @@ static void write_str(const char *s) {
     }
 }
 
+static const char *volatile signal_line; /* pn_atomic_set_signal_line; NULL: the usual lines */
+
+void pn_atomic_set_signal_line(const char *line) { signal_line = line; }
+
 static void on_signal(int sig) {
     pn_atomic_unlink_all_live();
-    write_str(sig == SIGINT ? "penumbra: interrupted (SIGINT), incomplete output files removed\n"
-                            : "penumbra: terminated (SIGTERM), incomplete output files removed\n");
+    const char *line = signal_line;
+    write_str(line ? line
+              : sig == SIGINT ? "penumbra: interrupted (SIGINT), incomplete output files removed\n"
+                              : "penumbra: terminated (SIGTERM), incomplete output files removed\n");
     _exit(PN_EXIT_INTERRUPTED);
 }
 

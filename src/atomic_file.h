@@ -52,6 +52,10 @@ void pn_atomic_abort(pn_atomic *a);
  * stderr and _exit(PN_EXIT_INTERRUPTED). Idempotent. */
 void pn_atomic_install_signal_cleanup(void);
 
+/* The line that handler prints instead (with its newline; "" for none), e.g. for a process that
+ * knows better why it is being stopped. A static string: it is read in the handler. */
+void pn_atomic_set_signal_line(const char *line);
+
 /* The async-signal-safe part of that handler (unlink only), for code that installs its own
  * signal handler (e.g. to write a partial result first). */
 void pn_atomic_unlink_all_live(void);

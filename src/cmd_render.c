@@ -431,7 +431,7 @@ int pn_cmd_render_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
         pn_dist_check(d, "the set-up", -1, NULL, err);
         goto done;
     }
-    if (it.bias.text && !a.quiet)
+    if (it.bias.text && !a.quiet && root)
         fprintf(stderr, "penumbra render: WARNING: planted bias active (PENUMBRA_PLANT_BIAS=%s): output is wrong on purpose\n", it.bias.text);
     meta = json_pack("{s:s, s:s, s:s, s:s, s:o}", "format", "penumbra-render/1", "command", cmd, "scene", a.scene,
                      "scene_hash", sc.hash, "options", options_json(&sc, &a));

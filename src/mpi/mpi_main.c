@@ -3,7 +3,6 @@
  * binary with the same command line, then runs the command on the shared loop (dist.h). */
 #define _GNU_SOURCE
 #include <fcntl.h>
-#include <signal.h>
 #include <mpi.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,32 +50,14 @@ static uint64_t exe_digest(void) {
 
 /* SIGINT/SIGTERM: under mpirun mostly its way of ending the job when another rank failed
  * (its own message names the rank). Rank 0 removes its temp files and says so in one line;
- * the others have no file and stay quiet. Async-signal-safe: unlink, write, _exit. */
-static const char *sig_line = "";
-
-static void on_signal(int sig) {
-    (void)sig;
-    pn_atomic_unlink_all_live();
-    size_t n = strlen(sig_line);
-    if (n && write(STDERR_FILENO, sig_line, n) < 0) n = 0;
-    _exit(PN_EXIT_INTERRUPTED);
-}
-
+ * the others have no file and stay quiet. */
 static void install_signal_line(int rank, const char *cmd) {
     static char line[256];
     if (rank == 0)
         snprintf(line, sizeof line, "penumbra %s: stopped by a signal (mpirun ends every rank when one fails or "
                  "the job is cancelled): no output written\n", cmd);
-    sig_line = line;
+    pn_atomic_set_signal_line(line);
     pn_atomic_install_signal_cleanup(); /* the commands' own later call is then a no-op */
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaddset(&sa.sa_mask, SIGINT);
-    sigaddset(&sa.sa_mask, SIGTERM);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
 }
 
 static bool mpi_up;
