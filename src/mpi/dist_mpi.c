@@ -48,10 +48,14 @@ typedef struct mpi_impl {
     pthread_mutex_t disp;
     size_t next;
     bool closing; /* rank 0 failed or was stopped: no more chunks */
-    /* other ranks: the chunk being handed out to the workers */
+    /* other ranks: the chunk being handed out to the workers, and the request for the next
+     * one, sent ahead while the last items of this one run (it hides the round trip) */
     pthread_mutex_t claim;
     size_t cur_lo, cur_hi;
-    bool exhausted;
+    bool exhausted, pending;
+    int workers;
+    MPI_Request pend[2];
+    uint64_t want, got[2];
 } mpi_impl;
 
 static double now_s(void) {
@@ -60,10 +64,12 @@ static double now_s(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static void nap(void) {
-    struct timespec ts = {0, POLL_NS};
+static void nap_ns(long ns) {
+    struct timespec ts = {0, ns};
     nanosleep(&ts, NULL);
 }
+
+static void nap(void) { nap_ns(POLL_NS); }
 
 static mpi_impl *impl(pn_dist *d) { return d->impl; }
 
@@ -168,6 +174,7 @@ static void root_agent(pn_dist *d) {
     mpi_impl *m = impl(d);
     uint64_t dummy = 0, reply[2 * 64];
     double last_beat = 0;
+    int idle = 0; /* polls since the last request: the nap grows from 50 us to 0.8 ms */
     while (!atomic_load(&m->agent_quit)) {
         bool busy = false;
         for (;;) { /* every pending request */
@@ -217,7 +224,8 @@ static void root_agent(pn_dist *d) {
                     fatal(d, "rank %d gave no sign of life for %.0f s (hung, stopped or lost; --mpi-timeout): "
                              "run abandoned, no output written", r, t - m->last_seen[r]);
         }
-        if (!busy) nap();
+        idle = busy ? 0 : idle + 1;
+        nap_ns(50000L << (idle < 4 ? idle : 4));
     }
 }
 
@@ -259,7 +267,7 @@ static int start(pn_dist *d, size_t n, size_t min_chunk, int workers, bool (*sto
     mpi_impl *m = impl(d);
     m->n = n, m->min_chunk = min_chunk ? min_chunk : 1, m->stopped = stopped;
     m->next = 0, m->closing = false;
-    m->cur_lo = m->cur_hi = 0, m->exhausted = false;
+    m->cur_lo = m->cur_hi = 0, m->exhausted = false, m->pending = false, m->workers = workers > 0 ? workers : 1;
     atomic_store(&m->static_k, 0);
     int32_t w = workers > 0 ? workers : 1, *all = calloc((size_t)d->size, sizeof *all);
     if (!all) return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory");
@@ -279,6 +287,16 @@ static int start(pn_dist *d, size_t n, size_t min_chunk, int workers, bool (*sto
     return 0;
 }
 
+/* Other ranks, under the claim mutex: sends the request for the next chunk (answered into got). */
+static void request_chunk(mpi_impl *m) {
+    m->want = SIZE_MAX;
+    pthread_mutex_lock(&m->mpi);
+    MPI_Irecv(m->got, 2, MPI_UINT64_T, 0, TAG_CHUNK, MPI_COMM_WORLD, &m->pend[1]);
+    MPI_Isend(&m->want, 1, MPI_UINT64_T, 0, TAG_REQ, MPI_COMM_WORLD, &m->pend[0]);
+    pthread_mutex_unlock(&m->mpi);
+    m->pending = true;
+}
+
 static int claim(pn_dist *d, size_t max, size_t *lo, size_t *hi) {
     mpi_impl *m = impl(d);
     if (max < 1) max = 1;
@@ -295,16 +313,12 @@ static int claim(pn_dist *d, size_t max, size_t *lo, size_t *hi) {
     }
     pthread_mutex_lock(&m->claim);
     if (m->cur_lo >= m->cur_hi && !m->exhausted) {
-        /* A fresh chunk from rank 0 (the guided size: the pieces of it are handed out below). */
-        uint64_t want = SIZE_MAX, got[2];
-        MPI_Request rq[2];
-        pthread_mutex_lock(&m->mpi);
-        MPI_Irecv(got, 2, MPI_UINT64_T, 0, TAG_CHUNK, MPI_COMM_WORLD, &rq[1]);
-        MPI_Isend(&want, 1, MPI_UINT64_T, 0, TAG_REQ, MPI_COMM_WORLD, &rq[0]);
-        pthread_mutex_unlock(&m->mpi);
-        wait_req(d, &rq[0], NULL, "asking rank 0 for work");
-        wait_req(d, &rq[1], NULL, "asking rank 0 for work");
-        m->cur_lo = (size_t)got[0], m->cur_hi = (size_t)got[1];
+        /* The next chunk from rank 0 (the guided size: the pieces of it are handed out below). */
+        if (!m->pending) request_chunk(m);
+        wait_req(d, &m->pend[0], NULL, "asking rank 0 for work");
+        wait_req(d, &m->pend[1], NULL, "asking rank 0 for work");
+        m->pending = false;
+        m->cur_lo = (size_t)m->got[0], m->cur_hi = (size_t)m->got[1];
         if (m->cur_lo >= m->cur_hi) m->exhausted = true;
     }
     int rc = 0;
@@ -313,6 +327,8 @@ static int claim(pn_dist *d, size_t max, size_t *lo, size_t *hi) {
         *hi = m->cur_hi - m->cur_lo > max ? m->cur_lo + max : m->cur_hi;
         m->cur_lo = *hi;
         rc = 1;
+        /* The last pieces of the chunk are out: ask for the next one now. */
+        if (!m->pending && m->cur_hi - m->cur_lo <= (size_t)m->workers) request_chunk(m);
     }
     pthread_mutex_unlock(&m->claim);
     return rc;
@@ -335,6 +351,11 @@ static void stop_agent(mpi_impl *m) {
 static int finish_other(pn_dist *d, int status, const pn_error *mine, const void *blob, size_t blob_bytes,
                         const pn_dist_items *items, pn_error *err) {
     mpi_impl *m = impl(d);
+    if (m->pending) { /* a request sent ahead by a rank that stopped early: its chunk is dropped */
+        wait_req(d, &m->pend[0], NULL, "asking rank 0 for work");
+        wait_req(d, &m->pend[1], NULL, "asking rank 0 for work");
+        m->pending = false;
+    }
     size_t k = 0;
     for (size_t i = 0; i < items->n && !status; ++i) k += items->done[i] != 0;
     size_t cap = blob_bytes + k * (sizeof(uint64_t) + items->max_item_bytes);
