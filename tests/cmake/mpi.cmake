@@ -30,3 +30,6 @@ if(TARGET penumbra-mpi)
   add_test(NAME mpi_scaling COMMAND sh -c "bash ${PROJECT_SOURCE_DIR}/tools/measure/mpi_scaling.sh ${CMAKE_BINARY_DIR} soft_shadow reference > mpi_scaling.log 2>&1; cat mpi_scaling.log; ! grep -Eq 'DIFFERENT|failed' mpi_scaling.log && grep -q '4 ranks' mpi_scaling.log")
   set_tests_properties(mpi_scaling PROPERTIES LABELS "mpi-scaling" TIMEOUT 1800 RUN_SERIAL ON)
 endif()
+
+# The command side of a distributed run with a fake two-rank pn_dist (every build, MPI or not).
+pn_unit_test(test_dist SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_dist.c TIMEOUT 60)
