@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # mpirun -n N penumbra render|reference gives the files one process gives, byte for byte, for
 # N = 1, 2, 3 (3 oversubscribes this 2-core machine) and thread counts 1 and 2 per rank:
-# images, probes, references (image and probes).
+# images (EXR, PNG), probes, references (image and probes).
 # Usage: test_mpi_identity.sh BIN_DIR SOURCE_DIR MPIRUN
 BIN=$1 SRC=$2 MPIRUN=$3
 . "$(dirname "$0")/common.sh"
@@ -10,7 +10,7 @@ S2=$SRC/scenes/two_lights.json
 make_probes "$T/probes.txt"
 # run DIR ARGS...: in DIR, so that the outputs' relative names (recorded in the EXR) are equal.
 run() { local d=$1; shift; mkdir -p "$d" && (cd "$d" && "$@") >"$d.log" 2>&1; }
-R_IMG=(render "$S" -o img.exr --resolution 72x40 --spp 3 --shadow-rays 4 --quiet)
+R_IMG=(render "$S" -o img.exr --png img.png --resolution 120x72 --spp 3 --shadow-rays 4 --quiet)
 R_IMG2=(render "$S2" -o img2.exr --resolution 40x56 --spp 1 --shadow-rays 16 --light-sampling mis --pattern sobol --quiet)
 R_PRB=(render "$S" --probes "$T/probes.txt" -o prb.csv --spp 4 --shadow-rays 8 --quiet)
 F_REF=(reference "$S" -o ref.exr --resolution 40x24 --quiet --json ref.json)
@@ -33,7 +33,7 @@ for n in 1 2 3; do
     run "$d" "${MPI[@]}" -n $n "$BIN/penumbra" "${F_RPR[@]}" --threads $th || bad "n=$n t=$th reference probes"
     # Same command line: the same bytes. The other thread count: the same pixels (the EXR
     # records the command line, --threads included).
-    for f in img.exr img2.exr prb.csv ref.exr rprb.csv; do
+    for f in img.exr img.png img2.exr prb.csv ref.exr rprb.csv; do
       cmp -s "$T/one$th/$f" "$d/$f" && ok || bad "n=$n threads=$th: $f differs from one process's"
     done
     o=$((3 - th))
