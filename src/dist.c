@@ -37,6 +37,6 @@ void *pn_dist_json(const pn_dist *d) {
         json_array_append_new(secs, json_real(d->rank_seconds ? d->rank_seconds[r] : 0.0));
         json_array_append_new(items, json_integer(d->rank_items ? (json_int_t)d->rank_items[r] : 0));
     }
-    return json_pack("{s:s, s:i, s:o, s:o, s:o}", "transport", "mpi", "ranks", d->size, "threads", threads,
-                     "rank_seconds", secs, "rank_items", items);
+    return json_pack("{s:s, s:i, s:o, s:o, s:o, s:f}", "transport", "mpi", "ranks", d->size, "threads", threads,
+                     "rank_seconds", secs, "rank_items", items, "gather_seconds", d->gather_seconds);
 }

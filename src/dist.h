@@ -65,6 +65,8 @@ struct pn_dist {
     double *rank_seconds; /* wall seconds of each rank's part of the loop */
     int *rank_threads;
     uint64_t *rank_items;
+    double gather_seconds; /* rank 0: receiving and unpacking the other ranks' items (not the
+                              wait for them to finish) */
 };
 
 /* Status-preserving check point: with d == NULL returns rc; otherwise every rank's rc/err are
@@ -79,7 +81,8 @@ size_t pn_dist_guided_chunk(size_t remaining, size_t min_chunk, int all_workers)
 /* FNV-1a 64 of n bytes (identities of inputs that have no hash of their own). */
 uint64_t pn_dist_hash(const void *p, size_t n);
 
-/* {"ranks": N, "threads": [...], "rank_seconds": [...], "rank_items": [...]} for the metadata
+/* {"ranks": N, "threads": [...], "rank_seconds": [...], "rank_items": [...], "gather_seconds": G}
+ * for the metadata
  * (a jansson json_t *, as void * so that this header needs no jansson). */
 void *pn_dist_json(const pn_dist *d);
 

@@ -407,6 +407,7 @@ static int finish_root(pn_dist *d, int status, const pn_error *mine, const void 
     char msg[sizeof err->msg];
     snprintf(msg, sizeof msg, "%s", status && mine ? mine->msg : "");
     int vrank = status ? 0 : -1;
+    d->gather_seconds = 0;
     if (blobs) memcpy(blobs, blob, blob_bytes);
     for (int got = 1; got < d->size; ++got) {
         MPI_Status st;
@@ -421,6 +422,7 @@ static int finish_root(pn_dist *d, int status, const pn_error *mine, const void 
         }
         int r = st.MPI_SOURCE;
         atomic_store(&m->finished[r], true);
+        double g0 = now_s();
         char *buf = malloc(h.data_bytes ? h.data_bytes : 1);
         if (!buf) fatal(d, "out of memory for rank %d's %llu bytes", r, (unsigned long long)h.data_bytes);
         MPI_Request rq;
@@ -443,6 +445,7 @@ static int finish_root(pn_dist *d, int status, const pn_error *mine, const void 
             }
         }
         free(buf);
+        d->gather_seconds += now_s() - g0;
     }
     pthread_mutex_lock(&m->mpi);
     MPI_Request *rq = calloc((size_t)d->size, sizeof *rq);
