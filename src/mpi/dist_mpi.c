@@ -11,6 +11,7 @@
 
 #include <mpi.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdarg.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -89,20 +90,28 @@ static _Noreturn void fatal(pn_dist *d, const char *fmt, ...) {
 }
 
 /* Polls req until done. Without an agent (check-ins), gives up after timeout_s of waiting;
- * with one, the agent watches the peers and this waits as long as they live. */
-static void wait_req(pn_dist *d, MPI_Request *req, MPI_Status *status, const char *what) {
+ * with one, the agent watches the peers and this waits as long as they live. spin: no nap
+ * between the polls (only a yield) - for the gather's bulk transfers, which Open MPI moves
+ * only inside MPI calls. */
+static void wait_req_ex(pn_dist *d, MPI_Request *req, const char *what, bool spin) {
     mpi_impl *m = impl(d);
     double t0 = now_s();
     for (;;) {
         int done = 0;
         pthread_mutex_lock(&m->mpi);
-        MPI_Test(req, &done, status ? status : MPI_STATUS_IGNORE);
+        MPI_Test(req, &done, MPI_STATUS_IGNORE);
         pthread_mutex_unlock(&m->mpi);
         if (done) return;
         if (!m->agent_running && now_s() - t0 > m->timeout_s)
             fatal(d, "%s: no answer within %.0f s (a rank is hung, stopped or lost; --mpi-timeout)", what, m->timeout_s);
-        nap();
+        if (spin) sched_yield();
+        else nap();
     }
+}
+
+static void wait_req(pn_dist *d, MPI_Request *req, MPI_Status *status, const char *what) {
+    (void)status;
+    wait_req_ex(d, req, what, false);
 }
 
 /* ---- check-ins ------------------------------------------------------------------------------- */
@@ -386,7 +395,7 @@ static int finish_other(pn_dist *d, int status, const pn_error *mine, const void
     MPI_Isend(&h, (int)sizeof h, MPI_BYTE, 0, TAG_DONE, MPI_COMM_WORLD, &rq[0]);
     MPI_Isend(buf, (int)off, MPI_BYTE, 0, TAG_DATA, MPI_COMM_WORLD, &rq[1]);
     pthread_mutex_unlock(&m->mpi);
-    for (int i = 0; i < 3; ++i) wait_req(d, &rq[i], NULL, "sending the results to rank 0");
+    for (int i = 0; i < 3; ++i) wait_req_ex(d, &rq[i], "sending the results to rank 0", i < 2);
     free(buf);
     stop_agent(m);
     if (!verdict) return 0;
@@ -429,7 +438,7 @@ static int finish_root(pn_dist *d, int status, const pn_error *mine, const void 
         pthread_mutex_lock(&m->mpi);
         MPI_Irecv(buf, (int)h.data_bytes, MPI_BYTE, r, TAG_DATA, MPI_COMM_WORLD, &rq);
         pthread_mutex_unlock(&m->mpi);
-        wait_req(d, &rq, NULL, "receiving results");
+        wait_req_ex(d, &rq, "receiving results", true);
         if (h.status && (vrank < 0 || r < vrank)) {
             verdict = h.status, vrank = r;
             snprintf(msg, sizeof msg, "%s", h.msg);

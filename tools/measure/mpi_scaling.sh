@@ -3,7 +3,8 @@
 # threaded single process on the same CPUs (threads x ranks = 2 on this 2-core machine; 3 and 4
 # ranks run one thread each, oversubscribed), and the outputs' byte identity (docs/scaling.md).
 # Usage: tools/measure/mpi_scaling.sh BUILD_DIR [CASE...]   CASE: soft_shadow bench_heavy reference
-#        startup schedule (default: all). One run per figure; `uptime` beside each.
+#        startup schedule validate (default: all but validate). One run per figure; the load
+#        average beside each.
 set -u
 BIN=$(cd "$1" && pwd)/bin
 SRC=$(cd "$(dirname "$0")/../.." && pwd)
@@ -68,6 +69,18 @@ for c in $CASES; do
       if [ $n -eq 0 ]; then "$BIN/penumbra" render "$SRC/scenes/soft_shadow.json" -o s.exr --resolution 16x16 --quiet --threads 1
       else "${MPI[@]}" -n $n "$BIN/penumbra" render "$SRC/scenes/soft_shadow.json" -o s.exr --resolution 16x16 --quiet --threads 1; fi
       echo "startup: ranks=$n (0: plain penumbra) wall $(echo "$(now) - $t0" | bc) s, load $l"
+    done
+    cd - >/dev/null ;;
+  validate)
+    # The quick validation of soft_shadow (what make check runs): one process with 2 jobs, then
+    # 2 ranks x 1 job (1 thread per step both ways).
+    mkdir -p "$T/v" && cd "$T/v"
+    for n in 0 2; do
+      rm -rf out
+      l=$(load) t0=$(now)
+      if [ $n -eq 0 ]; then "$BIN/penumbra" validate soft_shadow --out out --quiet --jobs 2 --threads 1 --cache "$T/v/cache$n" >/dev/null
+      else "${MPI[@]}" -n $n "$BIN/penumbra" validate soft_shadow --out out --quiet --jobs 1 --threads 1 --cache "$T/v/cache$n" >/dev/null; fi
+      echo "validate quick soft_shadow: ranks=$n (0: one process, 2 jobs) exit $? wall $(echo "$(now) - $t0" | bc) s, report cpu $(json out/report.json cpu_seconds) s, load $l"
     done
     cd - >/dev/null ;;
   schedule)
