@@ -132,12 +132,18 @@ int main(int argc, char **argv) {
     int rc = pn_dist_check(&d, "the binary and command line", 0, identity, &err);
     if (!rc) rc = strcmp(cmd, "render") == 0 ? pn_cmd_render_dist(nargs, args, &d, &err)
                                              : pn_ref_cmd_dist(nargs, args, &d, &err);
+    /* The run's outcome is decided: a signal from here on (mpirun stopping the job because a
+     * rank exited non-zero) has nothing to add. */
+    pn_atomic_set_signal_line("");
     if (rc && err.msg[0]) {
         const char *msg = strncmp(err.msg, "reference: ", 11) == 0 ? err.msg + 11 : err.msg;
         if (d.rank == 0) fprintf(stderr, "penumbra %s: %s\n", cmd, msg);
         else fprintf(stderr, "penumbra %s (rank %d): %s\n", cmd, d.rank, msg);
     }
     int status = rc ? (err.status ? err.status : PN_EXIT_RUNTIME) : 0;
+    /* A failure of the whole run (the other ranks' err has no message) is rank 0's to report:
+     * its status is mpirun's; the others end normally rather than race it to the exit. */
+    if (rc && d.rank != 0 && !err.msg[0]) status = 0;
     pn_dist_mpi_free(&d);
     free(args);
     MPI_Finalize();

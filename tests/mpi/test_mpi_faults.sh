@@ -62,15 +62,20 @@ cp "$S" "$T/d1/s.json"
 # begun its outputs (the temp files exist: every rank has checked in and the loop runs).
 start_long() {
   clean
-  (cd "$T/d0" && exec timeout $LIMIT "${MPI[@]}" -n 3 "$BIN/penumbra" "${LONG[@]}" "$@") >"$T/out" 2>"$T/err" &
+  local mca=()
+  if [ "${1:-}" = --slow-kill ]; then mca=(--mca odls_base_sigkill_timeout 10); shift; fi
+  (cd "$T/d0" && exec timeout $LIMIT "${MPI[@]}" "${mca[@]}" -n 3 "$BIN/penumbra" "${LONG[@]}" "$@") >"$T/out" 2>"$T/err" &
   TP=$!
   for _ in $(seq 200); do ls -A "$T/d0" | grep -q '^\.o\.exr\.' && break; sleep 0.05; done
   sleep 0.5
   MP=$(pgrep -P $TP mpirun || pgrep -P $TP)
 }
 
-# A rank killed mid-render: mpirun ends the others; rank 0 says so and leaves nothing.
-start_long
+# A rank killed mid-render: mpirun ends the others (SIGTERM, then SIGKILL after
+# odls_base_sigkill_timeout, 1 s by default: on this shared 2-core machine, at a load of 12,
+# rank 0 was once not scheduled within that second, and SIGKILL leaves its hidden temp files;
+# 10 s here); rank 0 says so and leaves nothing.
+start_long --slow-kill
 p=$(rank_pid "$MP" 1)
 [ -n "$p" ] && kill -9 "$p"
 wait $TP
