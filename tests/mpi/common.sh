@@ -27,14 +27,4 @@ for i in range(300):
     print(-1.9 + 3.8 * (i % 20) / 19, -1.9 + 3.8 * (i // 20) / 14, 0, 0, 0, 1)" >"$1"
 }
 # Pixels of two EXR files (every channel, as bits) are the same.
-same_pixels() {
-  /usr/bin/python3 - "$1" "$2" <<'PY'
-import sys
-import numpy as np
-import OpenImageIO as oiio
-a, b = (oiio.ImageBuf(p) for p in sys.argv[1:3])
-pa, pb = a.get_pixels(oiio.FLOAT), b.get_pixels(oiio.FLOAT)
-assert a.spec().channelnames == b.spec().channelnames
-assert pa.shape == pb.shape and (pa.view(np.uint32) == pb.view(np.uint32)).all(), "pixels differ"
-PY
-}
+same_pixels() { /usr/bin/python3 "$(dirname "${BASH_SOURCE[0]}")/same_pixels.py" "$1" "$2"; }

@@ -21,6 +21,8 @@ json() { /usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1]))
 for k in sys.argv[2:]: d=d[k]
 print(d if not isinstance(d, float) else '%.3f' % d)" "$@"; }
 
+same_pixels() { /usr/bin/python3 "$SRC/tests/mpi/same_pixels.py" "$1" "$2"; }
+
 # case NAME OUT ARGS...: the single process with 2 threads, then N = 1..4 ranks.
 measure() {
   local name=$1 out=$2 key=$3
@@ -29,7 +31,7 @@ measure() {
   local l=$(load) t0=$(now)
   (cd "$T/one" && "$BIN/penumbra" "$@" --threads 2 --quiet) || { echo "$name: single process failed"; return; }
   local one=$(echo "$(now) - $t0" | bc)
-  echo "| $name | 1 process | 2 | $one | $(json "$T/one/$out.json" $key) | 1.00 | - | $l |"
+  printf '| %s | 1 process | 2 | %.2f | %s | 1.00 | - | - | %s |\n' "$name" "$one" "$(json "$T/one/$out.json" $key)" "$l"
   for n in 1 2 3 4; do
     local th=$((n == 1 ? 2 : 1))
     rm -rf "$T/mpi" && mkdir -p "$T/mpi"
@@ -37,19 +39,22 @@ measure() {
     t0=$(now)
     (cd "$T/mpi" && "${MPI[@]}" -n $n "$BIN/penumbra" "$@" --threads $th --quiet) || { echo "$name n=$n failed"; continue; }
     local t=$(echo "$(now) - $t0" | bc)
-    local same=identical
+    # Byte-identical, or (the EXR records the command line, whose --threads differs) the
+    # same pixels bit for bit.
+    local same="identical bytes"
     for f in "$T/one"/*; do
       case $f in *.json) continue ;; esac
-      cmp -s "$f" "$T/mpi/$(basename "$f")" || same=DIFFERENT
+      cmp -s "$f" "$T/mpi/$(basename "$f")" && continue
+      if same_pixels "$f" "$T/mpi/$(basename "$f")"; then same="identical pixels"; else same=DIFFERENT; break; fi
     done
-    [ $th -eq 2 ] || same="$same (pixels; --threads differs)"
-    printf '| %s | %d ranks | %d | %s | %s | %.2f | %s | %s |\n' "$name" $n $th "$t" "$(json "$T/mpi/$out.json" $key)" \
-      "$(echo "$one / $t" | bc -l)" "$(json "$T/mpi/$out.json" distributed rank_seconds | tr -d ' ')" "$l"
+    printf '| %s | %d ranks | %d | %.2f | %s | %.2f | %s | %s | %s |\n' "$name" $n $th "$t" "$(json "$T/mpi/$out.json" $key)" \
+      "$(echo "$one / $t" | bc -l)" "$(json "$T/mpi/$out.json" distributed rank_seconds | /usr/bin/python3 -c "import sys, ast; print(' '.join('%.2f' % x for x in ast.literal_eval(sys.stdin.read())))")" \
+      "$same, gather $(json "$T/mpi/$out.json" distributed gather_seconds) s" "$l"
   done
 }
 
-echo "| case | run | threads/rank | wall s (launch to exit) | loop s (JSON) | efficiency | rank seconds | load |"
-echo "|---|---|---|---|---|---|---|---|"
+echo "| case | run | threads/rank | wall s (launch to exit) | loop s (JSON) | efficiency (wall) | rank seconds | outputs | load |"
+echo "|---|---|---|---|---|---|---|---|---|"
 for c in $CASES; do
   case $c in
   soft_shadow)
