@@ -82,10 +82,21 @@ static int f_finish(pn_dist *d, int status, const pn_error *mine, const void *bl
 
 static const pn_dist_ops fake_ops = {f_agree, f_start, f_claim, f_finish};
 
-static void make_dist(pn_dist *d, int rank, double *secs, int *threads, uint64_t *items) {
-    memset(d, 0, sizeof *d);
-    d->rank = rank, d->size = 2, d->default_threads = 1, d->ops = &fake_ops;
-    d->rank_seconds = secs, d->rank_threads = threads, d->rank_items = items;
+/* The two simulated ranks, sharing rank 0's metadata arrays. */
+typedef struct ranks {
+    double secs[2];
+    int threads[2];
+    uint64_t items[2];
+    pn_dist d[2];
+} ranks;
+
+static void make_ranks(ranks *r) {
+    memset(r, 0, sizeof *r);
+    for (int k = 0; k < 2; ++k) {
+        pn_dist *d = &r->d[k];
+        d->rank = k, d->size = 2, d->default_threads = 1, d->ops = &fake_ops;
+        d->rank_seconds = r->secs, d->rank_threads = r->threads, d->rank_items = r->items;
+    }
 }
 
 typedef struct setup {
@@ -119,14 +130,10 @@ static void test_image_two_ranks(void **st) {
         pn_image one, r1 = {0}, r0 = {0};
         pn_render_stats s1, sr1, sr0;
         assert_int_equal(pn_render_image(&u.it, 1, true, &one, &s1, &err), 0);
-        double secs[2];
-        int threads[2];
-        uint64_t items[2];
-        pn_dist d1, d0;
-        make_dist(&d1, 1, secs, threads, items);
-        make_dist(&d0, 0, secs, threads, items);
-        assert_int_equal(pn_render_image_dist(&d1, &u.it, 1, true, &r1, &sr1, &err), 0);
-        assert_int_equal(pn_render_image_dist(&d0, &u.it, 1, true, &r0, &sr0, &err), 0);
+        ranks rk;
+        make_ranks(&rk);
+        assert_int_equal(pn_render_image_dist(&rk.d[1], &u.it, 1, true, &r1, &sr1, &err), 0);
+        assert_int_equal(pn_render_image_dist(&rk.d[0], &u.it, 1, true, &r0, &sr0, &err), 0);
         size_t bytes = pn_image_plane_floats(&one) * sizeof(float);
         assert_memory_equal(one.rgb, r0.rgb, bytes);
         assert_memory_equal(one.var, r0.var, bytes);
@@ -135,8 +142,8 @@ static void test_image_two_ranks(void **st) {
         assert_int_equal(sr0.shadow_rays, s1.shadow_rays);
         assert_int_equal(sr0.items_done, s1.items_total);
         assert_int_equal(sr0.pixels_done, s1.pixels_total);
-        assert_true(items[0] > 0 && items[1] > 0);
-        assert_int_equal(items[0] + items[1], s1.items_total);
+        assert_true(rk.items[0] > 0 && rk.items[1] > 0);
+        assert_int_equal(rk.items[0] + rk.items[1], s1.items_total);
         pn_image_free(&one);
         pn_image_free(&r1);
         pn_image_free(&r0);
@@ -158,14 +165,10 @@ static void test_probes_two_ranks(void **st) {
     pn_error err = {0};
     pn_render_stats s1, sr;
     assert_int_equal(pn_render_probes(&u.it, pr, n, 1, true, E, se, &s1, &err), 0);
-    double secs[2];
-    int threads[2];
-    uint64_t items[2];
-    pn_dist d1, d0;
-    make_dist(&d1, 1, secs, threads, items);
-    make_dist(&d0, 0, secs, threads, items);
-    assert_int_equal(pn_render_probes_dist(&d1, &u.it, pr, n, 1, true, E1, se1, &sr, &err), 0);
-    assert_int_equal(pn_render_probes_dist(&d0, &u.it, pr, n, 1, true, E0, se0, &sr, &err), 0);
+    ranks rk;
+    make_ranks(&rk);
+    assert_int_equal(pn_render_probes_dist(&rk.d[1], &u.it, pr, n, 1, true, E1, se1, &sr, &err), 0);
+    assert_int_equal(pn_render_probes_dist(&rk.d[0], &u.it, pr, n, 1, true, E0, se0, &sr, &err), 0);
     assert_memory_equal(E, E0, n * sizeof *E);
     assert_memory_equal(se, se0, n * sizeof *se);
     assert_int_equal(sr.shadow_rays, s1.shadow_rays);
