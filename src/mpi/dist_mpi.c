@@ -27,6 +27,8 @@ enum { TAG_REQ = 11, TAG_CHUNK, TAG_BEAT, TAG_DONE, TAG_DATA, TAG_VERDICT };
 
 #define POLL_NS 200000L    /* 0.2 ms between polls: ~0.1 % of a core, well under a tile's time */
 #define BEAT_S 1.0         /* heartbeat period */
+/* What a heartbeat carries (nothing): static, as the sends are freed, never waited for. */
+static const uint64_t beat_word = 0;
 #define IDENTITY_MAX 256
 
 typedef struct mpi_impl {
@@ -224,7 +226,7 @@ static void root_agent(pn_dist *d) {
             pthread_mutex_lock(&m->mpi);
             for (int r = 1; r < d->size; ++r) {
                 MPI_Request q;
-                MPI_Isend(&dummy, 1, MPI_UINT64_T, r, TAG_BEAT, MPI_COMM_WORLD, &q);
+                MPI_Isend(&beat_word, 1, MPI_UINT64_T, r, TAG_BEAT, MPI_COMM_WORLD, &q);
                 MPI_Request_free(&q);
             }
             pthread_mutex_unlock(&m->mpi);
@@ -240,7 +242,7 @@ static void root_agent(pn_dist *d) {
 
 static void other_agent(pn_dist *d) {
     mpi_impl *m = impl(d);
-    uint64_t beat = 0, in = 0;
+    uint64_t in = 0;
     double last_beat = 0;
     while (!atomic_load(&m->agent_quit)) {
         double t = now_s();
@@ -254,7 +256,7 @@ static void other_agent(pn_dist *d) {
         }
         if (t - last_beat >= BEAT_S) {
             MPI_Request q;
-            MPI_Isend(&beat, 1, MPI_UINT64_T, 0, TAG_BEAT, MPI_COMM_WORLD, &q);
+            MPI_Isend(&beat_word, 1, MPI_UINT64_T, 0, TAG_BEAT, MPI_COMM_WORLD, &q);
             MPI_Request_free(&q);
             last_beat = t;
         }
