@@ -9,15 +9,16 @@
 
 #define REF_MIN_CHUNK 64 /* pn_par_run's own chunk: a fork per chunk pays for itself */
 
+/* A chunk [lo, hi) of the hand-out order: item k of it is point pn_dist_spread(lo + k, n). */
 typedef struct sub {
     pn_par_item_fn fn;
     void *ctx;
-    size_t lo;
+    size_t lo, n;
 } sub;
 
 static int sub_item(void *c, size_t item, double *out, pn_ref_work *w, pn_error *err) {
     const sub *s = c;
-    return s->fn(s->ctx, s->lo + item, out, w, err);
+    return s->fn(s->ctx, pn_dist_spread(s->lo + item, s->n), out, w, err);
 }
 
 typedef struct rank_figures {
@@ -60,17 +61,28 @@ int pn_par_run_dist(pn_dist *d, size_t n, size_t stride, int procs, const char *
     rank_figures mine;
     memset(&mine, 0, sizeof mine);
     size_t lo, hi;
+    double *chunk = NULL;
     while (!rc && d->ops->claim(d, SIZE_MAX, &lo, &hi) == 1) {
-        sub s = {fn, ctx, lo};
+        sub s = {fn, ctx, lo, n};
         pn_par_report r;
-        rc = pn_par_run(hi - lo, stride, procs, true, label, sub_item, &s, out + lo * stride, &r, err);
+        free(chunk);
+        if (!(chunk = malloc((hi - lo) * stride * sizeof *chunk))) {
+            rc = pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory");
+            break;
+        }
+        rc = pn_par_run(hi - lo, stride, procs, true, label, sub_item, &s, chunk, &r, err);
         if (rc) break;
-        memset(done + lo, 1, hi - lo);
+        for (size_t k = 0; k < hi - lo; ++k) {
+            size_t i = pn_dist_spread(lo + k, n);
+            memcpy(out + i * stride, chunk + k * stride, stride * sizeof *chunk);
+            done[i] = 1;
+        }
         mine.cpu_s += r.cpu_s;
         mine.stats.points += r.stats.points, mine.stats.closed += r.stats.closed;
         mine.stats.umbra += r.stats.umbra, mine.stats.boolean += r.stats.boolean;
         mine.items += hi - lo;
     }
+    free(chunk);
     mine.wall_s = now_s() - t0, mine.procs = procs;
     rank_figures *all = d->rank == 0 ? calloc((size_t)d->size, sizeof *all) : NULL;
     if (d->rank == 0 && !all && !rc) rc = pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory");

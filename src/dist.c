@@ -22,6 +22,21 @@ uint64_t pn_dist_hash(const void *p, size_t n) {
     return h;
 }
 
+static size_t gcd(size_t a, size_t b) {
+    while (b) {
+        size_t t = a % b;
+        a = b, b = t;
+    }
+    return a;
+}
+
+size_t pn_dist_spread(size_t v, size_t n) {
+    if (n < 3) return v;
+    size_t a = (size_t)((double)n * 0.6180339887498949);
+    while (gcd(a, n) != 1) ++a; /* a few steps at most: a coprime step exists near any a */
+    return (size_t)((unsigned __int128)v * a % n);
+}
+
 size_t pn_dist_guided_chunk(size_t remaining, size_t min_chunk, int all_workers) {
     if (min_chunk < 1) min_chunk = 1;
     size_t w = all_workers > 0 ? (size_t)all_workers : 1;

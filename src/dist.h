@@ -78,6 +78,12 @@ int pn_dist_check(pn_dist *d, const char *what, int rc, const char *identity, pn
  * more than remaining. */
 size_t pn_dist_guided_chunk(size_t remaining, size_t min_chunk, int all_workers);
 
+/* The item handed out v-th of n: a fixed permutation of [0, n) (v a mod n, a coprime with n
+ * near n / golden ratio) that spreads every run of consecutive v over the whole range, so that a
+ * chunk of tiles or reference points costs about its share whatever the scene's layout of cheap
+ * and costly regions (a penumbra band, a lit floor). */
+size_t pn_dist_spread(size_t v, size_t n);
+
 /* FNV-1a 64 of n bytes (identities of inputs that have no hash of their own). */
 uint64_t pn_dist_hash(const void *p, size_t n);
 

@@ -23,13 +23,14 @@ typedef struct part {
     size_t tiles_x;
     double (*E)[3], (*se)[3];
     size_t nprobes;
+    size_t nitems;
 } part;
 
 static int claim_one(void *ctx, size_t *item) {
     part *p = ctx;
     size_t lo, hi;
     if (p->d->ops->claim(p->d, 1, &lo, &hi) != 1) return 0;
-    *item = lo;
+    *item = pn_dist_spread(lo, p->nitems);
     return 1;
 }
 
@@ -85,6 +86,7 @@ static double now_s(void) {
 static int run(pn_dist *d, part *p, size_t nitems, const pn_integrator *it, const pn_probe *probes, int threads,
                bool quiet, pn_render_stats *st, pn_error *err) {
     double t0 = now_s();
+    p->nitems = nitems;
     if (d->ops->start(d, nitems, 1, threads, pn_render_stop_requested, err)) return -1;
     pn_render_source src = {claim_one, finished, p};
     int rc = (p->done = calloc(nitems ? nitems : 1, 1)) ? 0 : pn_error_set(err, PN_EXIT_RUNTIME, "out of memory");

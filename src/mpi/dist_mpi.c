@@ -338,8 +338,10 @@ static int claim(pn_dist *d, size_t max, size_t *lo, size_t *hi) {
         *hi = m->cur_hi - m->cur_lo > max ? m->cur_lo + max : m->cur_hi;
         m->cur_lo = *hi;
         rc = 1;
-        /* The last pieces of the chunk are out: ask for the next one now. */
-        if (!m->pending && m->cur_hi - m->cur_lo <= (size_t)m->workers) request_chunk(m);
+        /* The last pieces of the chunk are out: ask for the next one now. Not for a caller that
+         * takes whole chunks (the reference): that would reserve a second chunk a whole chunk
+         * early (measured: 2 ranks ended 2.3 s apart on a 6.6 s reference). */
+        if (!m->pending && max != SIZE_MAX && m->cur_hi - m->cur_lo <= (size_t)m->workers) request_chunk(m);
     }
     pthread_mutex_unlock(&m->claim);
     return rc;

@@ -178,7 +178,7 @@ static void test_probes_two_ranks(void **st) {
 }
 
 /* Guided chunks: never more than what remains, at least min_chunk while that much remains,
- * shrinking, and a loop of them covers every item once. */
+ * shrinking, and a loop of them covers every item once; the hand-out order's permutation. */
 static void test_guided_chunks(void **st) {
     (void)st;
     const size_t ns[] = {1, 7, 1000, 16384, 1 << 20};
@@ -194,6 +194,18 @@ static void test_guided_chunks(void **st) {
                 }
                 assert_true(chunks <= ns[k]);
             }
+    /* The hand-out order is a permutation of the items. */
+    const size_t sizes[] = {1, 2, 3, 10, 64, 1000, 4096, 16384, 99991};
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; ++k) {
+        size_t n = sizes[k];
+        unsigned char *seen = calloc(n, 1);
+        for (size_t v = 0; v < n; ++v) {
+            size_t i = pn_dist_spread(v, n);
+            assert_true(i < n && !seen[i]);
+            seen[i] = 1;
+        }
+        free(seen);
+    }
     pn_error err = {0};
     assert_int_equal(pn_dist_check(NULL, "x", -1, NULL, &err), -1); /* one process: rc through */
     assert_int_equal(pn_dist_check(NULL, "x", 0, NULL, &err), 0);
