@@ -27,7 +27,7 @@ same_pixels() { /usr/bin/python3 "$SRC/tests/mpi/same_pixels.py" "$1" "$2"; }
 measure() {
   local name=$1 out=$2 key=$3
   shift 3
-  mkdir -p "$T/one"
+  rm -rf "$T/one" && mkdir -p "$T/one"
   local l=$(load) t0=$(now)
   (cd "$T/one" && "$BIN/penumbra" "$@" --threads 2 --quiet) || { echo "$name: single process failed"; return; }
   local one=$(echo "$(now) - $t0" | bc)
