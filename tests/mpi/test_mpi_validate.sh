@@ -5,15 +5,19 @@
 # Usage: test_mpi_validate.sh BIN_DIR SOURCE_DIR MPIRUN
 BIN=$1 SRC=$2 MPIRUN=$3
 . "$(dirname "$0")/common.sh"
+# The POV-Ray cross-check starts penumbra itself (not through validate's runner): under mpirun
+# that once ran a render as a second "rank 0", which failed; it stays in the first pair.
 A=(soft_shadow --budget quick --estimators area,solid-angle --patterns independent,stratified
-   --skip experiment,convergence,povray --resolution 32x32 --quiet --jobs 1 --threads 1 --cache "$T/cache")
+   --skip experiment,convergence --resolution 32x32 --quiet --jobs 1 --threads 1 --cache "$T/cache")
+NOPOV=(--skip experiment,convergence,povray)
 # same_report ONE MPI: equal but for the keys a run's timing and place change.
 same_report() {
   /usr/bin/python3 - "$1" "$2" <<'PY'
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
 # "cached": the second run finds the first one's reference in the shared cache.
-VOLATILE = {"wall_seconds", "cpu_seconds", "efficiency", "seconds", "created", "command", "jobs", "distributed", "cached"}
+VOLATILE = {"wall_seconds", "cpu_seconds", "efficiency", "seconds", "pov_seconds", "created", "command", "jobs",
+            "distributed", "cached"}
 def strip(o):
     if isinstance(o, dict):
         return {k: strip(v) for k, v in o.items() if k not in VOLATILE}
@@ -43,9 +47,9 @@ same_report "$T/one/report.json" "$T/mpi/report.json" && ok || bad "reports diff
 /usr/bin/python3 "$SRC/tests/validate/check_report.py" "$T/mpi" "$SRC/docs/report-schema.json" >"$T/schema.log" 2>&1 && ok ||
   bad "schema: $(cat "$T/schema.log")"
 # A planted 1 % global bias (the test hook of the renderer): both fail, with the same failures.
-PENUMBRA_PLANT_BIAS=scale=1.01 "$BIN/penumbra" validate "${A[@]}" --out "$T/one-b" >"$T/one-b.log" 2>&1
+PENUMBRA_PLANT_BIAS=scale=1.01 "$BIN/penumbra" validate "${A[@]}" "${NOPOV[@]}" --out "$T/one-b" >"$T/one-b.log" 2>&1
 rc1=$?
-(cd "$T" && PENUMBRA_PLANT_BIAS=scale=1.01 "${MPI[@]}" -n 3 "$BIN/penumbra" validate "${A[@]}" --out "$T/mpi-b") >"$T/mpi-b.log" 2>&1
+(cd "$T" && PENUMBRA_PLANT_BIAS=scale=1.01 "${MPI[@]}" -n 3 "$BIN/penumbra" validate "${A[@]}" "${NOPOV[@]}" --out "$T/mpi-b") >"$T/mpi-b.log" 2>&1
 rc3=$?
 { [ $rc1 -eq 1 ] && [ $rc3 -eq 1 ]; } && ok || bad "planted bias: exit $rc1 (one process), $rc3 (mpirun), want 1"
 same_report "$T/one-b/report.json" "$T/mpi-b/report.json" && ok || bad "planted bias: reports differ"

@@ -210,6 +210,12 @@ def main(argv, run_main):
     _started = True
     argv = [a for a in argv if a != "--mpi"]
     MPI, comm = _comm()
+    # MPI is up; from here on nothing this process starts may take itself for a rank: the steps
+    # that start programs directly, not through Runner (the POV-Ray pipeline, git), inherit
+    # os.environ.
+    for k in list(os.environ):
+        if k.startswith(("OMPI_", "PMIX_", "PMI_")):
+            del os.environ[k]
     if comm.Get_rank() != 0:
         return _serve(MPI, comm)
     try:
