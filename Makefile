@@ -19,7 +19,7 @@ demo: build
 	@bash tools/demo.sh $(BUILD)
 
 check: build
-	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE "full|povray-full|cycles-full|fuzz-long|validate-all|falsealarm|killtable"
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE "full|povray-full|cycles-full|fuzz-long|validate-all|falsealarm|killtable|mpi-scaling"
 
 bench: build
 	@bash tools/bench.sh $(BUILD)

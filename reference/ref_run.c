@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "camera.h"
+#include "ref_dist.h"
 
 typedef struct image_job {
     const pn_ref_scene *rs;
@@ -24,11 +25,11 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
                                &emitter, w, err);
     if (Ebuf != E) free(Ebuf);
     /* The class from the emitter evaluations this pixel made (ref_scene.c counts each one as
-     * closed form = fully visible, umbra = fully hidden, or boolean = partly visible). */
+     * closed form = fully visible, umbra = fully hidden, or boolean = partly visible). A partial
+     * evaluation whose visible part has no measure (an edge-on contact) counts as hidden: a
+     * penumbra pixel has some light. */
     uint64_t lit = w->stats.closed - before.closed, hid = w->stats.umbra - before.umbra,
              part = w->stats.boolean - before.boolean;
-    /* A partial evaluation whose visible part has no measure (an edge-on contact) counts as
-     * hidden: a penumbra pixel has some light. */
     bool dark = out[0] == 0.0 && out[1] == 0.0 && out[2] == 0.0;
     pn_ref_class c = emitter                        ? PN_REF_CLASS_EMITTER
                      : w->stats.points == before.points ? PN_REF_CLASS_BACKGROUND
@@ -40,12 +41,9 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
     return rc;
 }
 
-int pn_ref_render(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, pn_par_report *rep, pn_error *err) {
-    return pn_ref_render_ex(rs, procs, quiet, img, NULL, rep, err);
-}
-
-int pn_ref_render_ex(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, unsigned char *classes,
-                     pn_par_report *rep, pn_error *err) {
+/* One process (d NULL) or one rank of a distributed run; classes may be NULL. */
+static int render_image(pn_dist *d, const pn_ref_scene *rs, int procs, bool quiet, pn_image *img,
+                        unsigned char *classes, pn_par_report *rep, pn_error *err) {
     const pn_scene *sc = rs->scene;
     if (pn_image_alloc(img, sc->film.width, sc->film.height, true, err)) return -1;
     image_job job = {rs, {0}};
@@ -56,7 +54,8 @@ int pn_ref_render_ex(const pn_ref_scene *rs, int procs, bool quiet, pn_image *im
         pn_image_free(img);
         return pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory for %zu pixels", n);
     }
-    int rc = pn_par_run(n, 4, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
+    int rc = d ? pn_par_run_dist(d, n, 4, procs, "reference", pixel_item, &job, rgb, rep, err)
+               : pn_par_run(n, 4, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
     if (!rc) {
         for (size_t i = 0; i < n; i++) {
             for (int c = 0; c < 3; c++) img->rgb[3 * i + (size_t)c] = (float)rgb[4 * i + (size_t)c];
@@ -66,6 +65,20 @@ int pn_ref_render_ex(const pn_ref_scene *rs, int procs, bool quiet, pn_image *im
         pn_image_free(img);
     free(rgb);
     return rc;
+}
+
+int pn_ref_render(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, pn_par_report *rep, pn_error *err) {
+    return render_image(NULL, rs, procs, quiet, img, NULL, rep, err);
+}
+
+int pn_ref_render_ex(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, unsigned char *classes,
+                     pn_par_report *rep, pn_error *err) {
+    return render_image(NULL, rs, procs, quiet, img, classes, rep, err);
+}
+
+int pn_ref_render_dist(pn_dist *d, const pn_ref_scene *rs, int procs, pn_image *img, unsigned char *classes,
+                       pn_par_report *rep, pn_error *err) {
+    return render_image(d, rs, procs, true, img, classes, rep, err);
 }
 
 typedef struct probe_job {
@@ -83,4 +96,10 @@ int pn_ref_probe_values(const pn_ref_scene *rs, const pn_probe *probes, size_t n
                         pn_par_report *rep, pn_error *err) {
     probe_job job = {rs, probes};
     return pn_par_run(n, 3 * rs->scene->nlights, procs, quiet, "reference probes", probe_item, &job, E, rep, err);
+}
+
+int pn_ref_probe_values_dist(pn_dist *d, const pn_ref_scene *rs, const pn_probe *probes, size_t n, int procs,
+                             double *E, pn_par_report *rep, pn_error *err) {
+    probe_job job = {rs, probes};
+    return pn_par_run_dist(d, n, 3 * rs->scene->nlights, procs, "reference probes", probe_item, &job, E, rep, err);
 }

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "render_dist.h"
 #include "rng.h"
 
 /* A salt that no plain seed stage uses, so replicate seeds are new streams (distinct from the
@@ -81,9 +82,35 @@ static inline double acc_var(const rep_acc *a, size_t i, int k) {
 
 static bool stopped(const pn_render_stats *s) { return s->items_done < s->items_total; }
 
-int pn_render_image_replicated(const pn_integrator *it, int replicates, int threads, bool quiet,
+/* One render, in this process or as one rank of a distributed run. */
+static int render_one(const pn_integrator *it, pn_dist *d, int threads, bool quiet, pn_image *out,
+                      pn_render_stats *st, pn_error *err) {
+    return d ? pn_render_image_dist(d, it, threads, true, out, st, err) : pn_render_image(it, threads, quiet, out, st, err);
+}
+
+static int probes_one(const pn_integrator *it, pn_dist *d, const pn_probe *probes, size_t n, int threads, bool quiet,
+                      double (*E)[3], double (*se)[3], pn_render_stats *st, pn_error *err) {
+    return d ? pn_render_probes_dist(d, it, probes, n, threads, true, E, se, st, err)
+             : pn_render_probes(it, probes, n, threads, quiet, E, se, st, err);
+}
+
+int pn_render_image_replicated(const pn_integrator *it, int replicates, pn_dist *d, int threads, bool quiet,
                                pn_image *out, pn_render_stats *st, pn_error *err) {
-    if (replicates <= 1) return pn_render_image(it, threads, quiet, out, st, err);
+    if (replicates <= 1) return render_one(it, d, threads, quiet, out, st, err);
+    if (d && d->rank != 0) { /* a worker rank: its part of every replicate, nothing to combine */
+        pn_integrator rep = *it;
+        for (int r = 0; r < replicates; ++r) {
+            rep.s.seed = pn_replicate_seed(it->s.seed, r);
+            pn_image tmp = {0};
+            pn_render_stats s;
+            s.switched_points = st->switched_points;
+            int rc = render_one(&rep, d, threads, quiet, &tmp, &s, err);
+            pn_image_free(&tmp);
+            if (rc) return -1;
+            stats_add(st, &s, r);
+        }
+        return 0;
+    }
     pn_integrator rep = *it; /* a shallow copy: only the seed differs */
     rep_acc acc = {0};
     pn_image tmp = {0};
@@ -92,7 +119,7 @@ int pn_render_image_replicated(const pn_integrator *it, int replicates, int thre
         rep.s.seed = pn_replicate_seed(it->s.seed, r);
         pn_render_stats s;
         s.switched_points = st->switched_points;
-        if (pn_render_image(&rep, threads, quiet, &tmp, &s, err)) goto fail;
+        if (render_one(&rep, d, threads, quiet, &tmp, &s, err)) goto fail;
         size_t n = pn_image_plane_floats(&tmp);
         if (r == 0 && acc_init(&acc, n, err)) goto fail;
         for (size_t i = 0; i < n; ++i) acc_add(&acc, i, r, tmp.rgb[i], isinf(tmp.var[i]));
@@ -132,10 +159,10 @@ fail:
     return rc;
 }
 
-int pn_render_probes_replicated(const pn_integrator *it, int replicates, const pn_probe *probes, size_t n,
-                                int threads, bool quiet, double (*E)[3], double (*se)[3], pn_render_stats *st,
-                                pn_error *err) {
-    if (replicates <= 1) return pn_render_probes(it, probes, n, threads, quiet, E, se, st, err);
+int pn_render_probes_replicated(const pn_integrator *it, int replicates, pn_dist *d, const pn_probe *probes,
+                                size_t n, int threads, bool quiet, double (*E)[3], double (*se)[3],
+                                pn_render_stats *st, pn_error *err) {
+    if (replicates <= 1) return probes_one(it, d, probes, n, threads, quiet, E, se, st, err);
     pn_integrator rep = *it;
     rep_acc acc = {0};
     int done = 0, rc = -1;
@@ -144,7 +171,7 @@ int pn_render_probes_replicated(const pn_integrator *it, int replicates, const p
         rep.s.seed = pn_replicate_seed(it->s.seed, r);
         pn_render_stats s;
         s.switched_points = st->switched_points;
-        if (pn_render_probes(&rep, probes, n, threads, quiet, E, se, &s, err)) goto fail;
+        if (probes_one(&rep, d, probes, n, threads, quiet, E, se, &s, err)) goto fail;
         for (size_t i = 0; i < n; ++i)
             for (int c = 0; c < 3; ++c) acc_add(&acc, 3 * i + (size_t)c, r, E[i][c], isinf(se[i][c]));
         stats_add(st, &s, r);

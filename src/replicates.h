@@ -19,6 +19,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "dist.h"
 #include "render.h"
 
 #define PN_MAX_REPLICATES 4096
@@ -26,15 +27,17 @@
 /* The seed of replicate r (0-based) of a render with seed `seed` and K >= 2 replicates. */
 uint64_t pn_replicate_seed(uint64_t seed, int r);
 
-/* pn_render_image with `replicates` >= 1 copies (see above). st sums the replicates' work and
- * times; st->variance_estimator is "replicates" for K >= 2. A stop request ends the run after
- * the replicate in progress (its unfinished tiles have variance +inf, as in render.h). */
-int pn_render_image_replicated(const pn_integrator *it, int replicates, int threads, bool quiet,
+/* pn_render_image with `replicates` >= 1 copies (see above); with d not NULL each replicate is
+ * one distributed render (render_dist.h) and the result is rank 0's (the other ranks return 0
+ * with *out empty). st sums the replicates' work and times; st->variance_estimator is
+ * "replicates" for K >= 2. A stop request ends the run after the replicate in progress (its
+ * unfinished tiles have variance +inf, as in render.h). */
+int pn_render_image_replicated(const pn_integrator *it, int replicates, pn_dist *d, int threads, bool quiet,
                                pn_image *out, pn_render_stats *st, pn_error *err);
-/* pn_render_probes with `replicates` >= 1 copies; se is the standard error of the mean of the
- * replicates. */
-int pn_render_probes_replicated(const pn_integrator *it, int replicates, const pn_probe *probes, size_t n,
-                                int threads, bool quiet, double (*E)[3], double (*se)[3], pn_render_stats *st,
-                                pn_error *err);
+/* pn_render_probes with `replicates` >= 1 copies (d as above); se is the standard error of the
+ * mean of the replicates. */
+int pn_render_probes_replicated(const pn_integrator *it, int replicates, pn_dist *d, const pn_probe *probes,
+                                size_t n, int threads, bool quiet, double (*E)[3], double (*se)[3],
+                                pn_render_stats *st, pn_error *err);
 
 #endif
