@@ -16,6 +16,7 @@ import math
 import os
 
 from . import steps
+from .matrix import attribution
 from .runner import StepError
 
 PEERS = ("povray", "cycles")
@@ -103,7 +104,8 @@ def _stage(runner, sc, spp, seed0, k, cdir, tag, alpha_opts):
         meta = json.load(f)
     exrs = [o["file"] for o in meta["outputs"]]
     cjson, strip = os.path.join(cdir, "compare_%s.json" % tag), os.path.join(cdir, "strip_%s.png" % tag)
-    rc, rep = steps.compare(runner, sc.ref["path"], None, cjson, strip, batch=exrs, extra=alpha_opts)
+    rc, rep = steps.compare(runner, sc.ref["path"], None, cjson, strip, batch=exrs, extra=alpha_opts,
+                            classes=sc.ref.get("classes"))
     return rc, rep, meta, exrs, cjson, strip
 
 
@@ -165,7 +167,7 @@ def run_cycles(runner, sc, budget, outdir, n_checks, keep=False):
         entry["spp"], entry["renders"] = spp, k
         entry["compare_json"] = os.path.relpath(cjson, outdir)
         entry["strip"] = os.path.relpath(strip, outdir) if os.path.exists(strip) else None
-        entry["attribution"] = rep.get("attribution")
+        entry["attribution"] = attribution(rep)
         if rc == 2:
             entry["error"] = rep.get("error", "bad input")
             entry["failed_gates"] = ["input"]
