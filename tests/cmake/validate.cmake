@@ -72,3 +72,6 @@ add_test(NAME false_alarms
          COMMAND ${PN_VAL_PY} ${PROJECT_SOURCE_DIR}/tools/dev/false_alarms.py
                  ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/false-alarms)
 set_tests_properties(false_alarms PROPERTIES LABELS "validate;falsealarm" TIMEOUT 7200)
+# The full budget at ten disjoint seed offsets (label full; about ten full runs of CPU).
+add_test(NAME validate_full_offsets COMMAND ${PN_VAL_RUN} full-offsets)
+set_tests_properties(validate_full_offsets PROPERTIES LABELS "validate;full" TIMEOUT 21600)

@@ -18,6 +18,9 @@ Cases:
   quick-all       the quick budget on every canonical scene (what .ci/run adds to `make check`):
                   exit 0, every scene and configuration present and passing, 0.5 % resolved.
   offsets         the quick budget on every scene at --seed-offset 1000 and 2000 (label full).
+  full-offsets    the full budget on every scene at --seed-offset 0, 1000, ..., 9000: every run
+                  passes and resolves 0.5 % (the family-wise 1 % over ten disjoint runs; label
+                  full, about ten full runs of CPU).
   inputs          --image refusals: an 8-bit sRGB PNG, a float image of the wrong size (exit 2,
                   one line saying why); the same size accepted with --resolution.
   full            the full budget, every canonical scene (label full).
@@ -109,6 +112,18 @@ def case_quick_all(b, src, work, offsets=(0,)):
         expect(rep["budget"]["seed_offset"] == off, "seed offset %s recorded, expected %d" % (rep["budget"]["seed_offset"], off))
         check_all_scenes(src, out, rep)
         print("quick, all scenes, seed offset %d: PASS, worst resolvable %.3f %%, %.0f s CPU"
+              % (off, 100 * rep["resolution"]["worst"], rep["cpu_seconds"]))
+
+
+def case_full_offsets(b, src, work):
+    for off in range(0, 10000, 1000):
+        out = fresh(work, "full-%d" % off)
+        rc, so, _ = validate(b, ["--budget", "full", "--out", out, "--quiet", "--seed-offset", str(off),
+                                 "--peers", "povray"])
+        expect_pass(rc, so, "full validation at seed offset %d" % off)
+        rep = check_report(src, out)
+        expect(rep["resolution"]["meets_target"], "offset %d: full budget does not resolve 0.5 %%" % off)
+        print("full, seed offset %d: PASS, worst resolvable %.3f %%, %.0f s CPU"
               % (off, 100 * rep["resolution"]["worst"], rep["cpu_seconds"]))
 
 
@@ -285,7 +300,7 @@ def main(argv):
     b, src, work, case = argv[1:]
     os.makedirs(work, exist_ok=True)
     cases = {"quick": case_quick, "external": case_external, "bad-input": case_bad_input, "full": case_full,
-             "quick-all": case_quick_all, "inputs": case_inputs,
+             "quick-all": case_quick_all, "inputs": case_inputs, "full-offsets": case_full_offsets,
              "offsets": lambda *a: case_quick_all(*a, offsets=(1000, 2000)),
              "planted-scale": lambda *a: case_planted(*a, "scale=1.01", check_scale),
              "planted-region": lambda *a: case_planted(*a, "region=1.03", check_region),
