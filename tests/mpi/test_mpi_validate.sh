@@ -15,9 +15,10 @@ same_report() {
   /usr/bin/python3 - "$1" "$2" <<'PY'
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
-# "cached": the second run finds the first one's reference in the shared cache.
+# "cached": the second run finds the first one's reference in the shared cache; render_s and
+# process_wall_s are the Cycles peer's timings.
 VOLATILE = {"wall_seconds", "cpu_seconds", "efficiency", "seconds", "pov_seconds", "created", "command", "jobs",
-            "distributed", "cached"}
+            "distributed", "cached", "render_s", "process_wall_s"}
 def strip(o):
     if isinstance(o, dict):
         return {k: strip(v) for k, v in o.items() if k not in VOLATILE}
