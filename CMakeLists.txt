@@ -11,7 +11,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 # No FMA contraction: results are bit-identical for a given seed on any x86-64 build of the
 # same source, whatever -march the compiler picks. The few fused multiply-adds the hot loops
-# want are written out (pn_fma, src/simd.h): one IEEE operation, the same bits everywhere.
+# want are written out (pn_fma, src/include/penumbra/util/simd.h): one IEEE operation, the same bits everywhere.
 # -fno-trapping-math lets the vectoriser if-convert compares and divisions (we never read
 # floating-point exception flags); it changes no result.
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-trapping-math)

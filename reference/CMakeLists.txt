@@ -31,7 +31,7 @@ target_link_libraries(penumbra_visibility PUBLIC penumbra_core stdc++ PRIVATE CG
 
 add_library(penumbra_reference STATIC ${PN_REF_C_SOURCES})
 target_include_directories(penumbra_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(penumbra_reference PUBLIC penumbra_visibility penumbra_core m)
+target_link_libraries(penumbra_reference PUBLIC penumbra_visibility penumbra_cli m)
 
 # `penumbra reference ...` execs this binary from the directory of `penumbra`.
 add_executable(penumbra-reference main.c)

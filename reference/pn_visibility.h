@@ -29,8 +29,8 @@
 extern "C" { /* error.h and vec.h are C headers */
 #endif
 
-#include "error.h"
-#include "vec.h"
+#include "penumbra/util/error.h"
+#include "penumbra/util/vec.h"
 
 typedef enum pn_vis_region { PN_VIS_REGION_POLYGON, PN_VIS_REGION_DISK } pn_vis_region;
 

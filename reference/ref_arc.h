@@ -11,7 +11,7 @@
 #ifndef PN_REF_ARC_H
 #define PN_REF_ARC_H
 
-#include "vec.h"
+#include "penumbra/util/vec.h"
 
 /* Closed form of the arc's contour term. */
 double pn_ref_arc_contour(pn_vec3 x, pn_vec3 n, pn_vec3 c, pn_vec3 u, pn_vec3 v, double r,

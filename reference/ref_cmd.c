@@ -9,12 +9,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "atomic_file.h"
-#include "cli.h"
-#include "exr_io.h"
-#include "probes.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/cli/cli.h"
+#include "penumbra/image/exr_io.h"
+#include "penumbra/scene/probes.h"
 #include "ref_run.h"
-#include "render.h"
+#include "penumbra/render/render.h"
 
 static const char usage[] =
     "usage: penumbra reference SCENE.json -o REF.exr [options]\n"

@@ -4,8 +4,8 @@
 #ifndef PN_REF_CMD_H
 #define PN_REF_CMD_H
 
-#include "dist.h"
-#include "error.h"
+#include "penumbra/render/dist.h"
+#include "penumbra/util/error.h"
 
 int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err);
 

@@ -3,7 +3,7 @@
 #ifndef PN_REF_DIST_H
 #define PN_REF_DIST_H
 
-#include "dist.h"
+#include "penumbra/render/dist.h"
 #include "ref_parallel.h"
 
 /* As pn_par_run, on every rank: on rank 0, out and *report are the whole run's (report: the

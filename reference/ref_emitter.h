@@ -11,7 +11,7 @@
 #include <stdbool.h>
 
 #include "pn_visibility.h"
-#include "world.h"
+#include "penumbra/geometry/world.h"
 
 typedef enum pn_ref_kind { PN_REF_POLYGON, PN_REF_DISK, PN_REF_SPHERE } pn_ref_kind;
 

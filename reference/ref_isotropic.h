@@ -12,7 +12,7 @@
 
 #include <stddef.h>
 
-#include "vec.h"
+#include "penumbra/util/vec.h"
 
 /* Contribution of the directed edge p0 -> p1 of a region in the plane with unit normal m
  * (toward x), for loops counter-clockwise about m. */

@@ -13,7 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "progress.h"
+#include "penumbra/util/progress.h"
 
 #define PAR_CHUNK 64
 #define PAR_MAX_PROCS 256

@@ -11,7 +11,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 
-#include "error.h"
+#include "penumbra/util/error.h"
 #include "ref_scene.h"
 
 /* Computes one item: writes `stride` doubles to out. Returns 0, or -1 with err set. */

@@ -12,7 +12,7 @@
 
 #include <stddef.h>
 
-#include "vec.h"
+#include "penumbra/util/vec.h"
 
 /* Most vertices a polygon can have after clipping a light or occluder (a quad clipped by the
  * horizon, a slab and four frustum planes gains at most one vertex per plane). */

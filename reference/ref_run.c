@@ -4,7 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "camera.h"
+#include "penumbra/geometry/camera.h"
 #include "ref_dist.h"
 
 typedef struct image_job {

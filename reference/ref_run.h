@@ -4,9 +4,9 @@
 
 #include <stdbool.h>
 
-#include "dist.h"
-#include "image.h"
-#include "probes.h"
+#include "penumbra/render/dist.h"
+#include "penumbra/image/image.h"
+#include "penumbra/scene/probes.h"
 #include "ref_parallel.h"
 #include "ref_scene.h"
 

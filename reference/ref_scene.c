@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "light_sampler.h"
+#include "penumbra/lights/light_sampler.h"
 #include "ref_arc.h"
 #include "ref_dirs.h"
 #include "ref_emitter.h"

@@ -17,10 +17,10 @@
 
 #include <stdint.h>
 
-#include "camera.h"
+#include "penumbra/geometry/camera.h"
 #include "pn_visibility.h"
-#include "scene.h"
-#include "world.h"
+#include "penumbra/scene/scene.h"
+#include "penumbra/geometry/world.h"
 
 typedef struct pn_ref_scene {
     const pn_scene *scene;

@@ -7,7 +7,7 @@
 #ifndef PN_REF_SPHERE_H
 #define PN_REF_SPHERE_H
 
-#include "vec.h"
+#include "penumbra/util/vec.h"
 
 /* E/L at x (normal n) from a sphere (centre c, radius R), x outside it; NAN when inside. */
 double pn_ref_sphere_irradiance(pn_vec3 x, pn_vec3 n, pn_vec3 c, double R);

@@ -1,11 +1,18 @@
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 
+# Test support: the chi-square kit of the warp and light-sampler tests (support/chi2.h). It
+# ships with the tests, not in the core.
+add_library(pn_test_support STATIC support/chi2.c)
+target_include_directories(pn_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(pn_test_support PUBLIC penumbra_core)
+
 # pn_unit_test(NAME SOURCES... [LABELS l1 l2] [LIBS lib...]): a cmocka test executable
 # registered with ctest as NAME.
 function(pn_unit_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LABELS;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE penumbra_core PkgConfig::CMOCKA ${T_LIBS})
+  # White-box unit tests: the core with its internal headers (src/<layer>/*.h).
+  target_link_libraries(${name} PRIVATE penumbra_core penumbra_internal pn_test_support PkgConfig::CMOCKA ${T_LIBS})
   target_compile_definitions(${name} PRIVATE
     PN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PN_BINARY_DIR="${PROJECT_BINARY_DIR}")
   add_test(NAME ${name} COMMAND ${name})

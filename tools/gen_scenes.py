@@ -56,7 +56,7 @@ def rv(v, nd=10):
 
 
 def check_span(a, b, longest2, what):
-    """The loader's degeneracy rule (src/scene_json.h): |a x b| > 1e-12 longest^2 and >= 1e-24."""
+    """The loader's degeneracy rule (src/scene/scene_json.h): |a x b| > 1e-12 longest^2 and >= 1e-24."""
     twice_area = norm(cross(a, b))
     assert twice_area > 1e-12 * longest2 and twice_area >= 1e-24, what
 

@@ -20,8 +20,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "atomic_file.h"
-#include "cli.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/cli/cli.h"
 
 enum { TAG_REQ = 11, TAG_CHUNK, TAG_BEAT, TAG_DONE, TAG_DATA, TAG_VERDICT };
 

@@ -4,7 +4,7 @@
 
 #include <stdbool.h>
 
-#include "dist.h"
+#include "penumbra/render/dist.h"
 
 /* After MPI_Init_thread (MPI_THREAD_SERIALIZED or more): d for MPI_COMM_WORLD. cmd names the
  * command in messages; timeout_s bounds every wait for a sign of life from a rank;

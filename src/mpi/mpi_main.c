@@ -9,9 +9,9 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "atomic_file.h"
-#include "cli.h"
-#include "commands.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/cli/cli.h"
+#include "cli/commands.h"
 #include "dist_mpi.h"
 #include "ref_cmd.h"
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""test_defects.py - the planted-defect switch (src/defect.h) works in the test-hooks build only.
+"""test_defects.py - the planted-defect switch (src/include/penumbra/testing/defect.h) works in the test-hooks build only.
 
     test_defects.py BUILD SOURCE_DIR WORK
 

@@ -1,4 +1,4 @@
-# The planted defects of the test-hooks build (src/defect.h) and validate's detection power
+# The planted defects of the test-hooks build (src/include/penumbra/testing/defect.h) and validate's detection power
 # (tools/dev/killtable.py, docs/validate.md "Detection power").
 if(PN_TEST_HOOKS)
   # The switch exists in the test-hooks build only, and one cheap defect is killed (seconds).

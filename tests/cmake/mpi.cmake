@@ -6,7 +6,7 @@ endif()
 if(TARGET penumbra-mpi)
   # A test-only build that reports another version: the binary-mismatch check must refuse it.
   add_executable(penumbra-mpi-skew ${PROJECT_SOURCE_DIR}/src/mpi/mpi_main.c ${PROJECT_SOURCE_DIR}/src/mpi/dist_mpi.c)
-  target_link_libraries(penumbra-mpi-skew PRIVATE penumbra_reference penumbra_core MPI::MPI_C PkgConfig::JANSSON)
+  target_link_libraries(penumbra-mpi-skew PRIVATE penumbra_reference penumbra_cli penumbra_internal MPI::MPI_C PkgConfig::JANSSON)
   target_compile_definitions(penumbra-mpi-skew PRIVATE PN_VERSION="${PROJECT_VERSION}" PN_MPI_TEST_VERSION_SUFFIX="-skew")
   add_test(NAME mpi_identity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_identity.sh
            $<TARGET_FILE_DIR:penumbra> ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})

@@ -12,9 +12,9 @@ pn_unit_test(test_solid_angle_full SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test
              LABELS full TIMEOUT 1800)
 target_compile_definitions(test_solid_angle_full PRIVATE PN_SA_FULL=1)
 # The same tests with every sample of the supported lights drawn by the block sampler
-# (src/sa_block.c), compared with the scalar one sample by sample.
+# (src/lights/sa_block.c), compared with the scalar one sample by sample.
 pn_unit_test(test_solid_angle_block SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_solid_angle.c TIMEOUT 120)
 target_compile_definitions(test_solid_angle_block PRIVATE PN_SA_TEST_BLOCK=1)
-# The solid-angle estimator's per-shading-point switch to the area kernel (src/integrator_sa.c):
+# The solid-angle estimator's per-shading-point switch to the area kernel (src/integrators/integrator_sa.c):
 # dispatch against brute-force Jacobian ratios, agreement with pure solid-angle sampling, mutants.
 pn_unit_test(test_area_switch_point SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_area_switch_point.c TIMEOUT 120)

@@ -3,9 +3,9 @@
 # objects come before the library on the link line, so the library's members with the same
 # symbols are never pulled in. It only dumps renders; test_throughput compares them bit for bit.
 add_executable(test_throughput_b24 ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_throughput.c
-               ${PROJECT_SOURCE_DIR}/src/integrator_area.c ${PROJECT_SOURCE_DIR}/src/shadow_block.c)
+               ${PROJECT_SOURCE_DIR}/src/integrators/integrator_area.c ${PROJECT_SOURCE_DIR}/src/geometry/shadow_block.c)
 target_compile_definitions(test_throughput_b24 PRIVATE PN_BLOCK=24 PN_TP_DUMP)
-target_link_libraries(test_throughput_b24 PRIVATE penumbra_core)
+target_link_libraries(test_throughput_b24 PRIVATE penumbra_core penumbra_internal)
 pn_unit_test(test_throughput SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_throughput.c TIMEOUT 60)
 target_compile_definitions(test_throughput PRIVATE PN_B24_BIN="$<TARGET_FILE:test_throughput_b24>")
 add_dependencies(test_throughput test_throughput_b24)

@@ -8,7 +8,7 @@
  *     are not checked: an EXR may legitimately hold NaN; the comparison tool refuses those. */
 #include <stdint.h>
 
-#include "exr_io.h"
+#include "penumbra/image/exr_io.h"
 #include "fuzz_common.h"
 
 #define NAME "fuzz.exr"

@@ -8,7 +8,7 @@
 #include <math.h>
 
 #include "fuzz_common.h"
-#include "probes.h"
+#include "penumbra/scene/probes.h"
 
 #define NAME "fuzz.txt"
 

@@ -12,9 +12,9 @@
 #include <stdint.h>
 
 #include "fuzz_common.h"
-#include "render.h"
-#include "scene.h"
-#include "world.h"
+#include "penumbra/render/render.h"
+#include "penumbra/scene/scene.h"
+#include "penumbra/geometry/world.h"
 
 #define NAME "fuzz.json"
 

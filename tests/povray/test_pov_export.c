@@ -17,7 +17,7 @@
 
 #include "pov_cells.h"
 #include "pov_writer.h"
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 /* A soft-shadow-like scene; LIGHT is spliced in. */
 #define SCENE_HEAD                                                                                  \

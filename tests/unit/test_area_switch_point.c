@@ -28,8 +28,8 @@
 
 #include "test_scene_util.h"
 
-#include "integrator_impl.h"
-#include "solid_angle.h"
+#include "integrators/integrator_impl.h"
+#include "penumbra/lights/solid_angle.h"
 
 #define Z_OK 4.5
 #define Z_MUTANT 8.0

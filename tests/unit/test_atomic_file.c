@@ -21,9 +21,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "atomic_file.h"
-#include "exr_io.h"
-#include "image.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/image/exr_io.h"
+#include "penumbra/image/image.h"
 
 /* ---- scratch directories ---------------------------------------------------------------------- */
 

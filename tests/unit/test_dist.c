@@ -1,4 +1,4 @@
-/* test_dist.c - the distributed loop's command side (src/dist.c, src/render_dist.c) without MPI:
+/* test_dist.c - the distributed loop's command side (src/render/dist.c, src/render/render_dist.c) without MPI:
  * two ranks simulated in one process by a fake pn_dist (rank 1 runs first and "sends" its packed
  * items; rank 0 then renders the rest and unpacks them) must give the single process's image
  * and probes bit for bit, with the whole run's counts. Deterministic: no statistics. */
@@ -10,8 +10,8 @@
 #include <string.h>
 #include <cmocka.h>
 
-#include "dist.h"
-#include "render_dist.h"
+#include "penumbra/render/dist.h"
+#include "penumbra/render/render_dist.h"
 
 /* Item i belongs to rank (i / 3) % 2: chunks of 3, alternating. */
 typedef struct fake {

@@ -11,10 +11,10 @@
 
 #include "test_scene_util.h"
 
-#include "camera.h"
-#include "intersect.h"
-#include "rng.h"
-#include "world.h"
+#include "penumbra/geometry/camera.h"
+#include "geometry/intersect.h"
+#include "penumbra/util/rng.h"
+#include "penumbra/geometry/world.h"
 
 #define NEAR(a, b, tol) assert_true(fabs((a) - (b)) <= (tol))
 

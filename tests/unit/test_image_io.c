@@ -21,9 +21,9 @@
 
 #include <openexr.h>
 
-#include "exr_io.h"
-#include "image.h"
-#include "png_io.h"
+#include "penumbra/image/exr_io.h"
+#include "penumbra/image/image.h"
+#include "penumbra/image/png_io.h"
 
 /* ---- scratch directory, one per test run ------------------------------------------------------ */
 

@@ -1,4 +1,4 @@
-/* test_lowdisc.c - Halton and Sobol sequences (src/lowdisc.h).
+/* test_lowdisc.c - Halton and Sobol sequences (src/include/penumbra/sampling/lowdisc.h).
  *
  * Known values: radical inverses worked by hand; the unscrambled Sobol sequence against the
  * points scipy.stats.qmc.Sobol computes (pn_sobol_expected.h, written at build time by
@@ -24,10 +24,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "lowdisc.h"
+#include "penumbra/sampling/lowdisc.h"
 #include "pn_sobol_expected.h"
-#include "rng.h"
-#include "stats.h"
+#include "penumbra/util/rng.h"
+#include "penumbra/util/stats.h"
 
 #define FALSE_ALARM 1e-6
 

@@ -11,7 +11,7 @@
 
 #include <cmocka.h>
 
-#include "probes.h"
+#include "penumbra/scene/probes.h"
 
 static void expect_probe(const pn_probe *p, double x, double y, double z, double nx, double ny,
                          double nz) {

@@ -1,9 +1,9 @@
-/* test_psa.c - projected-solid-angle light sampling (src/projected_solid_angle.h) and its
- * estimator (src/integrator_psa.c).
+/* test_psa.c - projected-solid-angle light sampling (src/lights/projected_solid_angle.h) and its
+ * estimator (src/integrators/integrator_psa.c).
  *
  *  1. Omega_perp (Lambert's closed form after the horizon clip) against an independent adaptive
  *     Gauss-Legendre quadrature of max(0, cos_x) |cos_y| / r^2 over the light's surface (1e-7).
- *  2. Chi-square (src/chi2.h, in the light's plane coordinates) of every sampler against the
+ *  2. Chi-square (tests/support/chi2.h, in the light's plane coordinates) of every sampler against the
  *     INDEPENDENT density max(0, cos_x) |cos_y| / (r^2 Omega_perp(quadrature)): overhead, offset, far,
  *     crossing the horizon, near the horizon, grazing, huge-near, tiny-far, tilted receivers,
  *     triangles and a skew parallelogram. Sidak family false-alarm 0.01 over this binary's runs.
@@ -38,9 +38,9 @@
 #include <string.h>
 
 #include "chi2.h"
-#include "projected_solid_angle.h"
-#include "render.h"
-#include "rng.h"
+#include "lights/projected_solid_angle.h"
+#include "penumbra/render/render.h"
+#include "penumbra/util/rng.h"
 #include "test_scene_util.h"
 
 typedef struct config {

@@ -16,7 +16,7 @@
 #include "ref_arc.h"
 #include "ref_polygon.h"
 #include "ref_sphere.h"
-#include "vec.h"
+#include "penumbra/util/vec.h"
 
 static void check_rel(double got, double want, double tol, const char *what) {
     double err = fabs(got - want) / fmax(fabs(want), 1e-300);

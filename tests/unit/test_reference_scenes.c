@@ -16,8 +16,8 @@
 
 #include <cmocka.h>
 
-#include "exr_io.h"
-#include "probes.h"
+#include "penumbra/image/exr_io.h"
+#include "penumbra/scene/probes.h"
 #include "ref_run.h"
 
 static const char *canonical[] = {"soft_shadow",   "disk_triangle", "triangle_square", "sphere_horizon",

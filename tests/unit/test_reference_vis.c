@@ -18,7 +18,7 @@
 
 #include "ref_arc.h"
 #include "ref_scene.h"
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 static void check_rel(double got, double want, double tol, const char *what) {
     double err = fabs(got - want) / fmax(fabs(want), 1e-300);

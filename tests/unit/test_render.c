@@ -17,8 +17,8 @@
 
 #include "test_scene_util.h"
 
-#include "render.h"
-#include "simd.h"
+#include "penumbra/render/render.h"
+#include "penumbra/util/simd.h"
 
 #define Z_OK 4.5
 

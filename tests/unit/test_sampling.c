@@ -12,8 +12,8 @@
 #include <string.h>
 #include <cmocka.h>
 
-#include "sa_math.h"
-#include "sampling.h"
+#include "lights/sa_math.h"
+#include "penumbra/sampling/sampling.h"
 
 #define N_ROUNDTRIP 20000
 #define ONE_M PN_ONE_MINUS_EPSILON

@@ -12,7 +12,7 @@
 
 #include <cmocka.h>
 
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 #define SCENES PN_SOURCE_DIR "/scenes/"
 

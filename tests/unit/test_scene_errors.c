@@ -15,7 +15,7 @@
 
 #include <cmocka.h>
 
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 #define CAM "{'type':'orthographic','eye':[0,0,10],'look_at':[0,0,0],'up':[0,1,0],'width':4,'height':4}"
 #define FILM "{'width':8,'height':8}"

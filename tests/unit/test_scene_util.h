@@ -3,7 +3,7 @@
 #ifndef PN_TEST_SCENE_UTIL_H
 #define PN_TEST_SCENE_UTIL_H
 
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 static inline pn_scene pn_test_scene(const char *json) {
     pn_scene s;

@@ -1,11 +1,11 @@
-/* test_solid_angle.c - solid-angle light samplers (src/solid_angle.h and the modules under it).
+/* test_solid_angle.c - solid-angle light samplers (src/include/penumbra/lights/solid_angle.h and the modules under it).
  *
  *  1. Solid angles against closed forms: in test_solid_angle_forms.c (one build suffices).
  *  2. Sample/pdf consistency: every sample hits its light at y, w = (y - x)/dist, and
  *     pdf(x, w) equals the sampler's pdf (including fallbacks); fallback flags as documented.
  *  3. MC integral of the pdf over directions is 1 (importance-sampled with the test's own area
  *     or cone sampler).
- *  4. Chi-square (src/chi2.h) of every sampler from overhead, grazing, sliver, almost-tangent
+ *  4. Chi-square (tests/support/chi2.h) of every sampler from overhead, grazing, sliver, almost-tangent
  *     (outside and inside), huge (1e-3 above a big light), tiny (fallback) and near-plane
  *     (fallback) points, in the light's own coordinates or in directions; Sidak-corrected family
  *     false-alarm 0.01 over all chi-square runs of this binary. Plus a mutation: area samples
@@ -29,12 +29,12 @@
 #include <time.h>
 
 #include "chi2.h"
-#include "disk_solid_angle.h"
-#include "rng.h"
-#include "sa_block.h"
-#include "solid_angle.h"
-#include "spherical_triangle.h"
-#include "stats.h"
+#include "penumbra/lights/disk_solid_angle.h"
+#include "penumbra/util/rng.h"
+#include "lights/sa_block.h"
+#include "penumbra/lights/solid_angle.h"
+#include "penumbra/lights/spherical_triangle.h"
+#include "penumbra/util/stats.h"
 
 #ifdef PN_SA_FULL
 #define CHI2_SAMPLES 2000000

@@ -18,12 +18,12 @@
 #include <time.h>
 
 #include "chi2.h"
-#include "disk_solid_angle.h"
-#include "rng.h"
-#include "sa_block.h"
-#include "solid_angle.h"
-#include "spherical_triangle.h"
-#include "stats.h"
+#include "penumbra/lights/disk_solid_angle.h"
+#include "penumbra/util/rng.h"
+#include "lights/sa_block.h"
+#include "penumbra/lights/solid_angle.h"
+#include "penumbra/lights/spherical_triangle.h"
+#include "penumbra/util/stats.h"
 
 
 static void assert_rel(double got, double want, double tol, const char *what) {

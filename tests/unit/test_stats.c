@@ -11,8 +11,8 @@
 #include <stdio.h>
 #include <cmocka.h>
 
-#include "rng.h"
-#include "stats.h"
+#include "penumbra/util/rng.h"
+#include "penumbra/util/stats.h"
 
 static void check_rel(const char *what, double got, double want, double tol) {
     double err = want == 0.0 ? fabs(got) : fabs(got - want) / fabs(want);

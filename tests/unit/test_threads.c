@@ -12,7 +12,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "threads.h"
+#include "penumbra/util/threads.h"
 
 static cpu_set_t set_of(const int *cpus, int n) {
     cpu_set_t s;

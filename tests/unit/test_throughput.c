@@ -21,11 +21,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "eye_rows.h"
-#include "pattern.h"
-#include "render.h"
-#include "rng.h"
-#include "shadow_block.h"
+#include "geometry/eye_rows.h"
+#include "penumbra/sampling/pattern.h"
+#include "penumbra/render/render.h"
+#include "penumbra/util/rng.h"
+#include "geometry/shadow_block.h"
 
 #ifndef PN_TP_DUMP
 #include <cmocka.h>

@@ -18,13 +18,13 @@
 
 #include "test_scene_util.h"
 
-#include "integrator.h"
-#include "intersect.h"
-#include "render.h"
-#include "rng.h"
-#include "shadow_block.h"
-#include "visibility_embree.h"
-#include "world.h"
+#include "penumbra/integrators/integrator.h"
+#include "geometry/intersect.h"
+#include "penumbra/render/render.h"
+#include "penumbra/util/rng.h"
+#include "geometry/shadow_block.h"
+#include "geometry/visibility_embree.h"
+#include "penumbra/geometry/world.h"
 
 static pn_scene load(const char *json) { return pn_test_scene(json); }
 

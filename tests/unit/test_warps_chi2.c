@@ -21,8 +21,8 @@
 #include <cmocka.h>
 
 #include "chi2.h"
-#include "sampling.h"
-#include "stats.h"
+#include "penumbra/sampling/sampling.h"
+#include "penumbra/util/stats.h"
 
 static int g_full = 0; /* --full: 10x the samples, finer grid */
 

@@ -27,11 +27,11 @@
 #include <time.h>
 #include <xmmintrin.h>
 
-#include "camera.h"
-#include "exr_io.h"
-#include "image.h"
-#include "scene.h"
-#include "threads.h"
+#include "penumbra/geometry/camera.h"
+#include "penumbra/image/exr_io.h"
+#include "penumbra/image/image.h"
+#include "penumbra/scene/scene.h"
+#include "penumbra/util/threads.h"
 
 enum { MASK_CAMERA = 1, MASK_SHADOW = 2 };
 

@@ -2,7 +2,7 @@
 #include "cmp_gates.h"
 
 #include "cmp_stats.h"
-#include "stats.h"
+#include "penumbra/util/stats.h"
 
 #include <math.h>
 #include <stdarg.h>

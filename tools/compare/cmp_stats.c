@@ -4,7 +4,7 @@
  * 1e-6..1e-9, where 1 - cdf has no digits left. */
 #include "cmp_stats.h"
 
-#include "stats.h"
+#include "penumbra/util/stats.h"
 
 #include <float.h>
 #include <math.h>

@@ -1,6 +1,6 @@
 /* cmp_stats.h - Student t tails for the batch-means gates.
  *
- * The normal, chi-square and Sidak functions come from the core's stats module (src/stats.h);
+ * The normal, chi-square and Sidak functions come from the core's stats module (src/include/penumbra/util/stats.h);
  * only the t distribution, which nothing else in the project needs yet, lives here. Accuracy
  * ~1e-12 relative, checked in tests/compare/test_gates.c against scipy. */
 #ifndef PN_CMP_STATS_H

@@ -9,7 +9,7 @@ add_custom_command(OUTPUT ${PN_CYC_DRIVER_C}
                    COMMENT "Embedding cycles_driver.py")
 add_library(pn_cycles STATIC cyc_writer.c cyc_cli.c ${PN_CYC_DRIVER_C})
 target_include_directories(pn_cycles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pn_cycles PUBLIC penumbra_core PkgConfig::JANSSON m)
+target_link_libraries(pn_cycles PUBLIC penumbra_cli PkgConfig::JANSSON m)
 
 add_executable(penumbra-export-cycles cyc_export_main.c)
 target_link_libraries(penumbra-export-cycles PRIVATE pn_cycles)

@@ -3,7 +3,7 @@
 
 #include <stdint.h>
 
-#include "cli.h"
+#include "penumbra/cli/cli.h"
 
 int pn_cyc_shared_option(int c, const char *v, pn_cyc_opts *o, pn_error *err) {
     uint64_t seed = 0;

@@ -4,7 +4,7 @@
 #define PN_CYC_CLI_H
 
 #include "cyc_writer.h"
-#include "error.h"
+#include "penumbra/util/error.h"
 
 /* Seeds up to this (Cycles' seed is an int; a batch adds up to 30). */
 #define PN_CYC_SEED_MAX 2147483615u

@@ -4,11 +4,11 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "atomic_file.h"
-#include "cli.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/cli/cli.h"
 #include "cyc_cli.h"
 #include "cyc_writer.h"
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 static const char usage[] =
     "usage: penumbra export-cycles SCENE.json -o SCENE.py [--resolution WxH] [--spp N] [--seed K]\n"

@@ -18,13 +18,13 @@
 #include <string.h>
 #include <sys/wait.h>
 
-#include "atomic_file.h"
-#include "cli.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/cli/cli.h"
 #include "cyc_cli.h"
 #include "cyc_writer.h"
-#include "exr_io.h"
+#include "penumbra/image/exr_io.h"
 #include "peer_run.h"
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 #define PN_CYC_MAX_BATCH (PN_ATOMIC_MAX_LIVE - 2) /* every output is begun before any is committed */
 

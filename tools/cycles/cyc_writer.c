@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "vec.h"
+#include "penumbra/util/vec.h"
 
 extern const char pn_cyc_driver_text[];
 

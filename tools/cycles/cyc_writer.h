@@ -19,8 +19,8 @@
 
 #include <stdio.h>
 
-#include "error.h"
-#include "scene.h"
+#include "penumbra/util/error.h"
+#include "penumbra/scene/scene.h"
 
 #define PN_CYC_DEFAULT_SPP 64
 

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """killtable.py - measures validate's detection power: runs `penumbra validate` with each planted
-defect of the test-hooks build (src/defect.h) and writes the kill table.
+defect of the test-hooks build (src/include/penumbra/testing/defect.h) and writes the kill table.
 
     /usr/bin/python3 tools/dev/killtable.py [--build BUILD] [--defects a,b] [--scenes s1,s2]
         [--budget quick|full] [--estimators auto|all|LIST] [--patterns LIST] [--jobs N]

@@ -1,6 +1,6 @@
 # gen_sobol: the Sobol direction numbers are generated at build time (never committed) from the
 # Joe-Kuo table that Debian's python3-scipy ships, into ${PN_GENERATED_DIR}/pn_sobol_table.h
-# (compiled into penumbra_core by src/lowdisc.c) and pn_sobol_expected.h (scipy's own points, for
+# (compiled into penumbra_core by src/sampling/lowdisc.c) and pn_sobol_expected.h (scipy's own points, for
 # tests/unit/test_lowdisc.c). The generator needs /usr/bin/python3 with numpy (scipy optional:
 # it cross-checks the table and writes the test oracle).
 set(PN_GENERATED_DIR ${PROJECT_BINARY_DIR}/generated)

@@ -11,7 +11,7 @@ into 32 direction integers v_j = m_j << (32 - j) per dimension (dimension 0 is v
 m_j = 1), rather than copying any table into the repository.
 
 Outputs (both in the build tree, never committed):
-  <out>/pn_sobol_table.h     static const uint32_t pn_sobol_matrix[DIMS][32] for src/lowdisc.c
+  <out>/pn_sobol_table.h     static const uint32_t pn_sobol_matrix[DIMS][32] for src/sampling/lowdisc.c
   <out>/pn_sobol_expected.h  the first points of the unscrambled sequence as computed by
                              scipy.stats.qmc.Sobol (an independent implementation, Gray-code order)
                              for tests/unit/test_lowdisc.c; omitted checks if scipy is missing.

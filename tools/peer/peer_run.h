@@ -7,7 +7,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 
-#include "error.h"
+#include "penumbra/util/error.h"
 
 /* Monotonic seconds. */
 double pn_peer_now(void);

@@ -2,7 +2,7 @@
 # shadow-class mask, all C11 on penumbra_core (our loader, camera, world, EXR writer).
 add_library(pn_povray STATIC pov_cells.c pov_writer.c pov_cli.c)
 target_include_directories(pn_povray PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pn_povray PUBLIC penumbra_core m)
+target_link_libraries(pn_povray PUBLIC penumbra_cli m)
 
 add_executable(penumbra-export-pov export_main.c)
 target_link_libraries(penumbra-export-pov PRIVATE pn_povray)

@@ -3,11 +3,11 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "atomic_file.h"
-#include "cli.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/cli/cli.h"
 #include "pov_cli.h"
 #include "pov_writer.h"
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 static const char usage[] =
     "usage: penumbra export-pov SCENE.json -o SCENE.pov [--form native|spotgrid] [--grid N]\n"

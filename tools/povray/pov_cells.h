@@ -20,8 +20,8 @@
 
 #include <stddef.h>
 
-#include "error.h"
-#include "scene.h"
+#include "penumbra/util/error.h"
+#include "penumbra/scene/scene.h"
 
 typedef struct pn_pov_cell {
     pn_vec3 p;   /* quadrature node, on the surface */

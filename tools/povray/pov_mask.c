@@ -19,13 +19,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "camera.h"
-#include "cli.h"
-#include "exr_io.h"
+#include "penumbra/geometry/camera.h"
+#include "penumbra/cli/cli.h"
+#include "penumbra/image/exr_io.h"
 #include "pov_cells.h"
 #include "pov_cli.h"
-#include "scene.h"
-#include "world.h"
+#include "penumbra/scene/scene.h"
+#include "penumbra/geometry/world.h"
 
 static const char usage[] =
     "usage: penumbra-pov-mask SCENE.json -o MASK.exr [--resolution WxH] [--grid N] [--dilate K]\n"

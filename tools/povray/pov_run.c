@@ -17,13 +17,13 @@
 #include <string.h>
 #include <sys/wait.h>
 
-#include "atomic_file.h"
-#include "cli.h"
-#include "exr_io.h"
+#include "penumbra/util/atomic_file.h"
+#include "penumbra/cli/cli.h"
+#include "penumbra/image/exr_io.h"
 #include "peer_run.h"
 #include "pov_cli.h"
 #include "pov_writer.h"
-#include "scene.h"
+#include "penumbra/scene/scene.h"
 
 static const char usage[] =
     "usage: penumbra pov SCENE.json|SCENE.pov -o POV.exr [--form native|spotgrid] [--grid N]\n"

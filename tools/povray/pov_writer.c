@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "camera.h"
+#include "penumbra/geometry/camera.h"
 #include "pov_cells.h"
 
 static const char *const form_names[] = {"native", "spotgrid"};

@@ -31,8 +31,8 @@
 #include <stdbool.h>
 #include <stdio.h>
 
-#include "error.h"
-#include "scene.h"
+#include "penumbra/util/error.h"
+#include "penumbra/scene/scene.h"
 
 typedef enum pn_pov_form { PN_POV_NATIVE, PN_POV_SPOTGRID } pn_pov_form;
 
