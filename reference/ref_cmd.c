@@ -28,12 +28,15 @@ static const char usage[] =
     "                     agrees with it to ~1e-15)\n"
     "  --classes OUT.exr  also write each pixel's class (R = G = B = code: 0 background, 1 lit,\n"
     "                     2 penumbra, 3 umbra, 4 unlit, 5 light seen by the camera)\n"
+    "  --visible-fraction OUT.exr  also write each pixel's visible fraction E / E0 of its\n"
+    "                     unoccluded irradiance (R = G = B; compare --visible-fraction)\n"
     "  --stats            print timing and counters (key=value) on stdout\n"
     "  --quiet            no progress bar\n"
     "  --max-memory SIZE  refuse to start when the run needs more (e.g. 512M, 8G, none;\n"
     "                     default: half of the physical memory or of the cgroup limit)\n";
 
-enum { OPT_THREADS = 256, OPT_RES, OPT_JSON, OPT_EXACT, OPT_STATS, OPT_QUIET, OPT_PROBES, OPT_MAXMEM, OPT_CLASSES };
+enum { OPT_THREADS = 256, OPT_RES, OPT_JSON, OPT_EXACT, OPT_STATS, OPT_QUIET, OPT_PROBES, OPT_MAXMEM, OPT_CLASSES,
+       OPT_VISIBLE };
 
 static const struct option long_opts[] = {
     {"output", required_argument, 0, 'o'},   {"threads", required_argument, 0, OPT_THREADS},
@@ -41,11 +44,11 @@ static const struct option long_opts[] = {
     {"exact", no_argument, 0, OPT_EXACT},    {"stats", no_argument, 0, OPT_STATS},
     {"quiet", no_argument, 0, OPT_QUIET},    {"probes", required_argument, 0, OPT_PROBES},
     {"max-memory", required_argument, 0, OPT_MAXMEM}, {"help", no_argument, 0, 'h'},
-    {"classes", required_argument, 0, OPT_CLASSES},
+    {"classes", required_argument, 0, OPT_CLASSES}, {"visible-fraction", required_argument, 0, OPT_VISIBLE},
     {0, 0, 0, 0}};
 
 typedef struct ref_args {
-    const char *scene, *out, *json, *probes, *classes;
+    const char *scene, *out, *json, *probes, *classes, *visible;
     int threads, width, height;
     bool exact, stats, quiet, help, max_memory_given;
     uint64_t max_memory; /* 0: no limit */
@@ -70,6 +73,7 @@ static int parse_args(int argc, char **argv, ref_args *a, pn_error *err) {
             break;
         case OPT_JSON: a->json = v; break;
         case OPT_CLASSES: a->classes = v; break;
+        case OPT_VISIBLE: a->visible = v; break;
         case OPT_EXACT: a->exact = true; break;
         case OPT_STATS: a->stats = true; break;
         case OPT_QUIET: a->quiet = true; break;
@@ -199,20 +203,22 @@ int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
     pn_image img = {0};
     json_t *meta = NULL;
     int rc = -1;
-    pn_atomic out_main, out_json, out_cls;
-    bool main_open = false, json_open = false, cls_open = false;
+    pn_atomic out_main, out_json, out_cls, out_vis;
+    bool main_open = false, json_open = false, cls_open = false, vis_open = false;
     unsigned char *classes = NULL;
+    float *visible = NULL;
     pn_image cls_img = {0};
     memset(&rs, 0, sizeof rs);
     size_t nprobes = 0;
-    if ((a.json && strcmp(a.json, a.out) == 0) || (a.classes && strcmp(a.classes, a.out) == 0) ||
-        (a.classes && a.json && strcmp(a.classes, a.json) == 0)) {
-        pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: named as two outputs",
-                     a.json && (strcmp(a.json, a.out) == 0 || (a.classes && strcmp(a.classes, a.json) == 0)) ? a.json : a.out);
-        goto set_up_failed;
-    }
-    if (a.classes && a.probes) {
-        pn_error_set(err, PN_EXIT_BAD_INPUT, "--classes is for images, not --probes");
+    const char *outs[] = {a.out, a.json, a.classes, a.visible};
+    for (int i = 0; i < 4; i++)
+        for (int j = i + 1; j < 4; j++)
+            if (outs[i] && outs[j] && strcmp(outs[i], outs[j]) == 0) {
+                pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: named as two outputs", outs[j]);
+                goto set_up_failed;
+            }
+    if ((a.classes || a.visible) && a.probes) {
+        pn_error_set(err, PN_EXIT_BAD_INPUT, "%s is for images, not --probes", a.classes ? "--classes" : "--visible-fraction");
         goto set_up_failed;
     }
     if (a.probes && pn_probes_load(a.probes, &probes, &nprobes, err)) goto set_up_failed;
@@ -232,8 +238,16 @@ int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
         if (pn_atomic_begin(&out_cls, a.classes, err)) goto set_up_failed;
         cls_open = true;
     }
+    if (root && a.visible) {
+        if (pn_atomic_begin(&out_vis, a.visible, err)) goto set_up_failed;
+        vis_open = true;
+    }
     if (a.classes && !(classes = malloc((size_t)sc.film.width * (size_t)sc.film.height))) {
         pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for the pixel classes");
+        goto set_up_failed;
+    }
+    if (a.visible && !(visible = malloc((size_t)sc.film.width * (size_t)sc.film.height * sizeof *visible))) {
+        pn_error_set(err, PN_EXIT_RUNTIME, "out of memory for the visible fractions");
         goto set_up_failed;
     }
     if (pn_ref_scene_init(&rs, &sc, err)) goto set_up_failed;
@@ -272,18 +286,28 @@ int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
             if (write_json(&out_json, meta, err)) goto done;
         }
     } else {
-        if (d ? pn_ref_render_dist(d, &rs, threads, &img, classes, &rep, err)
-              : pn_ref_render_ex(&rs, threads, a.quiet, &img, classes, &rep, err))
+        if (d ? pn_ref_render_dist(d, &rs, threads, &img, classes, visible, &rep, err)
+              : pn_ref_render_ex(&rs, threads, a.quiet, &img, classes, visible, &rep, err))
             goto done;
         if (!root) goto other_rank;
+        size_t npx = (size_t)sc.film.width * (size_t)sc.film.height;
         if (a.classes) {
-            size_t npx = (size_t)sc.film.width * (size_t)sc.film.height;
             if (pn_image_alloc(&cls_img, sc.film.width, sc.film.height, false, err)) goto done;
             for (size_t i = 0; i < 3 * npx; i++) cls_img.rgb[i] = (float)classes[i / 3];
             pn_exr_attr cattrs[] = {{"penumbra:scene_hash", sc.hash},
                                     {"penumbra:kind", "pixel-classes"},
                                     {"penumbra:classes", "0 background, 1 lit, 2 penumbra, 3 umbra, 4 unlit, 5 emitter"}};
             if (pn_exr_write_to(&out_cls, &cls_img, cattrs, sizeof cattrs / sizeof cattrs[0], PN_EXR_ZIPS, err))
+                goto done;
+            pn_image_free(&cls_img);
+        }
+        if (a.visible) {
+            if (pn_image_alloc(&cls_img, sc.film.width, sc.film.height, false, err)) goto done;
+            for (size_t i = 0; i < 3 * npx; i++) cls_img.rgb[i] = visible[i / 3];
+            pn_exr_attr vattrs[] = {{"penumbra:scene_hash", sc.hash},
+                                    {"penumbra:kind", "visible-fraction"},
+                                    {"penumbra:visible-fraction", "E / E0: irradiance over unoccluded irradiance"}};
+            if (pn_exr_write_to(&out_vis, &cls_img, vattrs, sizeof vattrs / sizeof vattrs[0], PN_EXR_ZIPS, err))
                 goto done;
         }
         pn_exr_attr attrs[] = {{"penumbra:scene_hash", sc.hash},
@@ -310,6 +334,10 @@ int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
         cls_open = false;
         if (pn_atomic_commit(&out_cls, err)) goto done;
     }
+    if (vis_open) {
+        vis_open = false;
+        if (pn_atomic_commit(&out_vis, err)) goto done;
+    }
     if (a.stats) {
         size_t items = a.probes ? n_items_probe : (size_t)sc.film.width * (size_t)sc.film.height;
         print_stats(a.probes ? "probe" : "pixel", &rep, items, threads);
@@ -321,12 +349,14 @@ done:
     pn_image_free(&img);
     pn_image_free(&cls_img);
     free(classes);
+    free(visible);
     free(E);
     pn_ref_scene_free(&rs);
     free(probes);
     if (main_open) pn_atomic_abort(&out_main);
     if (json_open) pn_atomic_abort(&out_json);
     if (cls_open) pn_atomic_abort(&out_cls);
+    if (vis_open) pn_atomic_abort(&out_vis);
     pn_scene_free(&sc);
     return rc;
 }

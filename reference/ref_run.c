@@ -7,6 +7,9 @@
 #include "penumbra/geometry/camera.h"
 #include "ref_dist.h"
 
+/* Values per pixel of a reference image job: R, G, B, the class, the visible fraction. */
+#define PIXEL_VALUES 5
+
 typedef struct image_job {
     const pn_ref_scene *rs;
     pn_camera_frame cam;
@@ -20,9 +23,15 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
     if (nl > 64 && !(Ebuf = malloc(3 * nl * sizeof *Ebuf)))
         return pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory");
     pn_ref_stats before = w->stats;
+    double unocc0 = w->unoccluded;
     bool emitter = false;
     int rc = pn_ref_pixel_seen(job->rs, &job->cam, (int)(item % (size_t)W), (int)(item / (size_t)W), out, Ebuf,
                                &emitter, w, err);
+    /* The visible fraction of the unoccluded irradiance (1 where nothing is evaluated). */
+    double vis = 0.0, unocc = w->unoccluded - unocc0;
+    if (!emitter && w->stats.points != before.points)
+        for (size_t k = 0; k < 3 * nl; k++) vis += Ebuf[k];
+    out[4] = unocc > 0.0 ? vis / unocc : 1.0;
     if (Ebuf != E) free(Ebuf);
     /* The class from the emitter evaluations this pixel made (ref_scene.c counts each one as
      * closed form = fully visible, umbra = fully hidden, or boolean = partly visible). A partial
@@ -41,25 +50,27 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
     return rc;
 }
 
-/* One process (d NULL) or one rank of a distributed run; classes may be NULL. */
+/* One process (d NULL) or one rank of a distributed run; classes and visible may be NULL. */
 static int render_image(pn_dist *d, const pn_ref_scene *rs, int procs, bool quiet, pn_image *img,
-                        unsigned char *classes, pn_par_report *rep, pn_error *err) {
+                        unsigned char *classes, float *visible, pn_par_report *rep, pn_error *err) {
     const pn_scene *sc = rs->scene;
     if (pn_image_alloc(img, sc->film.width, sc->film.height, true, err)) return -1;
     image_job job = {rs, {0}};
     pn_camera_frame_init(&job.cam, &sc->camera, &sc->film);
     size_t n = (size_t)sc->film.width * (size_t)sc->film.height;
-    double *rgb = malloc(4 * n * sizeof *rgb);
+    double *rgb = malloc(PIXEL_VALUES * n * sizeof *rgb);
     if (!rgb) {
         pn_image_free(img);
         return pn_error_set(err, PN_EXIT_RUNTIME, "reference: out of memory for %zu pixels", n);
     }
-    int rc = d ? pn_par_run_dist(d, n, 4, procs, "reference", pixel_item, &job, rgb, rep, err)
-               : pn_par_run(n, 4, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
+    int rc = d ? pn_par_run_dist(d, n, PIXEL_VALUES, procs, "reference", pixel_item, &job, rgb, rep, err)
+               : pn_par_run(n, PIXEL_VALUES, procs, quiet, "reference", pixel_item, &job, rgb, rep, err);
     if (!rc) {
         for (size_t i = 0; i < n; i++) {
-            for (int c = 0; c < 3; c++) img->rgb[3 * i + (size_t)c] = (float)rgb[4 * i + (size_t)c];
-            if (classes) classes[i] = (unsigned char)rgb[4 * i + 3];
+            const double *px = rgb + PIXEL_VALUES * i;
+            for (int c = 0; c < 3; c++) img->rgb[3 * i + (size_t)c] = (float)px[c];
+            if (classes) classes[i] = (unsigned char)px[3];
+            if (visible) visible[i] = (float)px[4];
         }
     } else
         pn_image_free(img);
@@ -68,17 +79,17 @@ static int render_image(pn_dist *d, const pn_ref_scene *rs, int procs, bool quie
 }
 
 int pn_ref_render(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, pn_par_report *rep, pn_error *err) {
-    return render_image(NULL, rs, procs, quiet, img, NULL, rep, err);
+    return render_image(NULL, rs, procs, quiet, img, NULL, NULL, rep, err);
 }
 
 int pn_ref_render_ex(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, unsigned char *classes,
-                     pn_par_report *rep, pn_error *err) {
-    return render_image(NULL, rs, procs, quiet, img, classes, rep, err);
+                     float *visible, pn_par_report *rep, pn_error *err) {
+    return render_image(NULL, rs, procs, quiet, img, classes, visible, rep, err);
 }
 
 int pn_ref_render_dist(pn_dist *d, const pn_ref_scene *rs, int procs, pn_image *img, unsigned char *classes,
-                       pn_par_report *rep, pn_error *err) {
-    return render_image(d, rs, procs, true, img, classes, rep, err);
+                       float *visible, pn_par_report *rep, pn_error *err) {
+    return render_image(d, rs, procs, true, img, classes, visible, rep, err);
 }
 
 typedef struct probe_job {

@@ -28,13 +28,15 @@ typedef enum pn_ref_class {
 } pn_ref_class;
 
 /* pn_ref_render, and when classes is not NULL the class of each pixel (width x height codes,
- * row 0 at the top). */
+ * row 0 at the top); when visible is not NULL each pixel's visible fraction E / E0 of the
+ * unoccluded irradiance E0 (summed over lights and channels; 1 where the pixel point has no
+ * light above its horizon or the camera sees a light or nothing). */
 int pn_ref_render_ex(const pn_ref_scene *rs, int procs, bool quiet, pn_image *img, unsigned char *classes,
-                     pn_par_report *rep, pn_error *err);
+                     float *visible, pn_par_report *rep, pn_error *err);
 /* The same as one rank of a distributed run (d, not NULL; ref_dist.h): img (and classes, if not
  * NULL) hold the whole image on rank 0 only. */
 int pn_ref_render_dist(pn_dist *d, const pn_ref_scene *rs, int procs, pn_image *img, unsigned char *classes,
-                       pn_par_report *rep, pn_error *err);
+                       float *visible, pn_par_report *rep, pn_error *err);
 
 /* Irradiance at each probe, per light: E[(i * nlights + l) * 3 + c]. Visibility against all
  * geometry; a probe on a surface sees that surface edge-on (ref_scene.h), i.e. as its front side. */

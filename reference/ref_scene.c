@@ -269,10 +269,10 @@ static int directions_irradiance(const pn_ref_scene *rs, const pn_ref_view *view
 
 /* E/L of one emitter primitive at x. */
 static int emitter_irradiance(const pn_ref_scene *rs, size_t self, pn_vec3 x, pn_vec3 n, int32_t skip,
-                              pn_ref_work *w, double *out, pn_error *err) {
+                              pn_ref_work *w, double *out, double *unocc, pn_error *err) {
     const pn_prim *lp = &rs->prims[self];
     const pn_light *l = &rs->scene->lights[lp->light];
-    *out = 0.0;
+    *out = *unocc = 0.0;
     pn_ref_view view;
     if (!pn_ref_view_init(&view, lp, l->two_sided, l->emission == PN_EMISSION_ISOTROPIC, x)) return 0;
     bool above = false; /* some point of the outline above the horizon */
@@ -281,10 +281,11 @@ static int emitter_irradiance(const pn_ref_scene *rs, size_t self, pn_vec3 x, pn
     size_t nocc, ncaps;
     bool disks;
     if (gather(rs, &view, self, x, skip, w, &nocc, &ncaps, &disks, err)) return -1;
+    *unocc = pn_ref_view_unoccluded(&view, x, n);
     if (ncaps > 0) return directions_irradiance(rs, &view, self, x, n, w, nocc, ncaps, disks, out, err);
     if (nocc == 0) {
         w->stats.closed++;
-        *out = pn_ref_view_unoccluded(&view, x, n);
+        *out = *unocc;
         return 0;
     }
     if (disks) pn_ref_view_conformal(&view);
@@ -313,9 +314,12 @@ int pn_ref_irradiance(const pn_ref_scene *rs, pn_vec3 x, pn_vec3 n, int32_t skip
     for (size_t k = 0; k < rs->nprims; k++) {
         const pn_prim *p = &rs->prims[k];
         if (p->light < 0 || (int32_t)k == skip) continue;
-        double e;
-        if (emitter_irradiance(rs, k, x, n, skip, w, &e, err)) return -1;
-        for (int c = 0; c < 3; c++) E[3 * p->light + c] += sc->lights[p->light].radiance[c] * e;
+        double e, e0;
+        if (emitter_irradiance(rs, k, x, n, skip, w, &e, &e0, err)) return -1;
+        for (int c = 0; c < 3; c++) {
+            E[3 * p->light + c] += sc->lights[p->light].radiance[c] * e;
+            w->unoccluded += sc->lights[p->light].radiance[c] * e0;
+        }
     }
     return 0;
 }

@@ -50,6 +50,9 @@ typedef struct pn_ref_work {
     size_t dcap;
     pn_vis_result vis;
     pn_ref_stats stats;
+    /* Sum over every emitter evaluated of its unoccluded irradiance, summed over channels: with
+     * the visible E this gives a pixel's visible fraction (reference --visible-fraction). */
+    double unoccluded;
 } pn_ref_work;
 
 /* Builds the ray-query world and checks what can be checked up front (isotropic curved

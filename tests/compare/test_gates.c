@@ -333,6 +333,55 @@ static void test_variance_gate(void **state)
     }
 }
 
+/* Rare events and estimated variances. A 64x64 image, reference 1, the test's noise sd 1e-3
+ * with a matching variance layer; one row of 8 pixels (one block) has visible fraction q = 0.995
+ * and every replicate there missed the occlusion: value 1 / q, variance layer 1e-6 (the smooth
+ * part only). Unfloored, that block's z is 0.0402 / sqrt(8e-6) = 14 (block_max fails). With 16
+ * samples a replicate and 8 replicates (m = 0.005 x 16 < 1) the floor E0^2 q (1 - q) / 128 =
+ * 3.9e-5 a pixel gives z 0.0402 / sqrt(8 x 4e-5) = 2.3 (passes, the block limit being 4.3).
+ * The floor leaves alone what it must not touch: with 256 samples a replicate (m = 1.3) or a
+ * +2 % bias in a lit block (q = 1), block_max still fails. The t scores: a pixel's z of 3.5
+ * against a variance of 7 dof maps to 2.58 (P(|t_7| > 3.5) = 0.0100). */
+static void test_rare_event_floor(void **state)
+{
+    (void)state;
+    enum { W = 64, N = W * W };
+    static float ref[N], test[N], var[N], vis[N];
+    noisy(test, N, 1e-3, 4242);
+    for (int i = 0; i < N; i++) ref[i] = 1.0f, var[i] = 1e-6f, vis[i] = 1.0f;
+    for (int x = 8; x < 16; x++) {
+        int i = 15 * W + x; /* the last row of block (1, 1) */
+        vis[i] = 0.995f;
+        test[i] = (float)(1.0 / 0.995);
+    }
+    struct { double m; int lit_bias; int want_pass; } cases[] = {{0, 0, 0}, {16, 0, 1}, {256, 0, 0}, {16, 1, 0}};
+    for (int c = 0; c < 4; c++) {
+        static float t2[N];
+        memcpy(t2, test, sizeof t2);
+        if (cases[c].lit_bias)
+            for (int y = 40; y < 48; y++)
+                for (int x = 40; x < 48; x++) t2[y * W + x] *= 1.02f;
+        pn_cmp_images im = mono(W, W, ref, t2, var);
+        im.visible = vis;
+        pn_stat_opts o;
+        pn_stat_opts_default(&o);
+        o.var_dof = 7;
+        o.replicate_samples = cases[c].m;
+        pn_stat_result r;
+        pn_gate_list g = {0};
+        assert_int_equal(pn_stat_eval(&im, &o, &r, &g, NULL, 0), 0);
+        const pn_gate *b = find_gate(&g, "block_max");
+        assert_non_null(b);
+        if (b->passed != cases[c].want_pass)
+            fail_msg("case %d (M %g, lit bias %d): block_max %g (limit %g), passed %d", c, cases[c].m,
+                     cases[c].lit_bias, b->value, b->limit, b->passed);
+        assert_int_equal(r.floored, cases[c].m == 16 ? 8 : 0);
+        pn_stat_result_free(&r);
+    }
+    /* a pixel of t = 3.5 with 7 dof: normal score 2.58 (two-sided tail 0.0100) */
+    near(pn_cmp_t_to_z(3.5, 7.0), 2.576, 0.02);
+}
+
 /* Attribution: a 3 % bias planted in the class-2 pixels only shows in class 2 (by hand: class
  * sums 0.03 x 2048 = 61.44 over a reference sum of 2048). */
 static void test_classes(void **state)
@@ -519,6 +568,7 @@ int main(void)
         cmocka_unit_test(test_poisson_block),
         cmocka_unit_test(test_variance_gate),
         cmocka_unit_test(test_classes),
+        cmocka_unit_test(test_rare_event_floor),
         cmocka_unit_test(test_bad_arguments),
         cmocka_unit_test(test_metrics),
         cmocka_unit_test(test_percentile),

@@ -43,6 +43,11 @@ const char kUsage[] =
     "  --block N (8)  --alpha-global A (0.01)  --alpha-block A (0.01)  --p-chi2 P (1e-3)\n"
     "  --alpha-pixel A (0.01)  --gross-frac F (0.0025)  --no-pixel-pool  --wald\n"
     "  --alpha-var A (1e-3)  --no-variance-check  --no-poisson-tail\n"
+    "  --variance-dof N      each value of TEST's variance is an estimate with N degrees of\n"
+    "                        freedom (K - 1 for render --replicates K): t scores, not normal\n"
+    "  --replicate-samples M --visible-fraction FILE  with --variance-dof: samples per pixel of\n"
+    "                        one replicate and the reference's visible fractions; floors the\n"
+    "                        variance where an occlusion is rarer than once per replicate\n"
     "  --classes FILE        pixel classes (penumbra reference --classes): statistics per\n"
     "                        class (lit, penumbra, umbra, ...) for attribution, not gated\n"
     "  --correlated-pixels   pixels share samples (a fixed pattern): block_chi2 and the\n"
@@ -104,6 +109,8 @@ std::vector<NumOpt> number_options(Options &o)
         {"--p-chi2", nullptr, &s.p_chi2, 0, 0.5, true},
         {"--alpha-pixel", nullptr, &s.alpha_pixel, 0, 0.5, true},
         {"--alpha-var", nullptr, &s.alpha_var, 0, 0.5, true},
+        {"--variance-dof", nullptr, &s.var_dof, 0, 1e9, true},
+        {"--replicate-samples", nullptr, &s.replicate_samples, 0, 1e12, true},
         {"--gross-frac", nullptr, &s.gross_frac, 0, 1, false},
         {"--eps-relmse", nullptr, &o.eps_relmse, 0, 1e30, true},
         {"--eps-smape", nullptr, &o.eps_smape, 0, 1e30, true},
@@ -213,6 +220,7 @@ bool parse_options(int argc, char **argv, Options &opt)
         else if (!std::strcmp(a, "--ref-var")) opt.ref_var = value();
         else if (!std::strcmp(a, "--mask")) opt.mask_path = value();
         else if (!std::strcmp(a, "--classes")) opt.classes_path = value();
+        else if (!std::strcmp(a, "--visible-fraction")) opt.visible_path = value();
         else if (!std::strcmp(a, "--bands")) value(); // read above
         else if (!std::strcmp(a, "--exact")) opt.exact = true;
         else if (!std::strcmp(a, "--no-pixel-pool")) opt.stat.pixel_pool = 0;

@@ -48,6 +48,8 @@ void pn_stat_opts_default(pn_stat_opts *o)
     o->det_rtol = 1e-5;
     o->det_atol = 1e-7;
     o->poisson_tail = 1;
+    o->var_dof = 0.0;
+    o->replicate_samples = 0.0;
     o->correlated = 0;
     o->variance_check = 1;
     o->alpha_var = 1e-3;
@@ -65,7 +67,7 @@ void pn_batch_mean(const float *const *batch, int k, long n, float *mean)
 /* Normal score of a sum of differences d with variance v over npix pixels. A sum without
  * variance is a deterministic comparison: equal within the tolerance gives 0 and sets
  * *exact (it carries no information for the chi-square), different gives +-inf. */
-static double sum_z(double d, double v, double r, long npix, int dof, const pn_stat_opts *o,
+static double sum_z(double d, double v, double r, long npix, double dof, const pn_stat_opts *o,
                     int *exact)
 {
     *exact = 0;
@@ -102,12 +104,27 @@ static double var_of_mean_d(const double *x, int k)
     return s / ((double)(k - 1) * k);
 }
 
+/* The test's variance of pixel-channel idx, floored where a rare visibility event is expected
+ * less than once per replicate (cmp_gates.h, "Rare events"). */
+static double test_var_at(const pn_cmp_images *im, const pn_stat_opts *o, long idx)
+{
+    double v = im->test_var[idx];
+    if (!im->visible || o->replicate_samples <= 0.0 || o->var_dof <= 0.0) return v;
+    double q = im->visible[idx / im->nchan], r = im->ref[idx];
+    if (!(q > 0.0 && q < 1.0) || !(r > 0.0)) return v;
+    double rare = q < 1.0 - q ? q : 1.0 - q;
+    if (rare * o->replicate_samples >= 1.0) return v;
+    double e0 = r / q, n = o->replicate_samples * (o->var_dof + 1.0);
+    double floor = e0 * e0 * q * (1.0 - q) / n;
+    return floor > v ? floor : v;
+}
+
 /* Variance of one pixel-channel difference: from the layers, or from the batch. */
-static double pixel_var(const pn_cmp_images *im, long idx)
+static double pixel_var(const pn_cmp_images *im, const pn_stat_opts *o, long idx)
 {
     double v = im->ref_var ? im->ref_var[idx] : 0.0;
     if (im->nbatch > 0) return v + var_of_mean(im->batch, im->nbatch, idx);
-    return v + im->test_var[idx];
+    return v + test_var_at(im, o, idx);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -139,7 +156,17 @@ typedef struct block_acc {
     double *run;              /* per block x channel x run: sums of each batch render */
     double *lam, *nobs;       /* expected and observed scaled-Poisson counts (score form), or
                                * lam = -1 where the block is scored by the normal */
+    double *vt2;              /* sums of the squared test variances (opts.var_dof) */
+    double *nu;               /* effective dof of each block's variance, 0: exact (normal) */
 } block_acc;
+
+/* Welch-Satterthwaite (opts.var_dof): a sum of variance estimates v_i, each with dof nu_i, has
+ * about (sum v_i)^2 / sum(v_i^2 / nu_i) dof. Here the test's pixel variances carry var_dof each
+ * and the reference's (mc mode) are taken as exact: nu = var_dof (sum v)^2 / sum v_test^2. */
+static double ws_dof(double v, double vt2, const pn_stat_opts *o)
+{
+    return o->var_dof > 0.0 && vt2 > 0.0 && v > 0.0 ? o->var_dof * v * v / vt2 : 0.0;
+}
 
 static int check_args(const pn_cmp_images *im, const pn_stat_opts *o, char *err, int errlen)
 {
@@ -156,7 +183,7 @@ static int check_args(const pn_cmp_images *im, const pn_stat_opts *o, char *err,
 
 /* Pass 1: sums per block and per image. */
 static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc *b,
-                       pn_stat_result *res, double *grun, double *crun)
+                       pn_stat_result *res, double *grun, double *crun, double *cvt2)
 {
     int w = im->width, c = im->nchan, k = im->nbatch;
     for (int y = 0; y < im->height; y++) {
@@ -170,22 +197,26 @@ static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc
                 long idx = ((long)y * w + x) * c + ch, bc = bi * c + ch;
                 double d = (double)im->test[idx] - im->ref[idx];
                 double vr = im->ref_var ? im->ref_var[idx] : 0.0;
+                double tv = k ? 0.0 : test_var_at(im, o, idx);
+                if (!k && tv > im->test_var[idx]) res->floored++;
                 b->d[bc] += d;
                 b->r[bc] += im->ref[idx];
-                b->vpix[bc] += pixel_var(im, idx);
+                b->vpix[bc] += pixel_var(im, o, idx);
                 b->vref[bc] += vr;
+                b->vt2[bc] += tv * tv;
                 res->chan[ch].sum_d += d;
                 res->chan[ch].sum_ref += im->ref[idx];
-                res->chan[ch].var += vr + (k ? 0.0 : im->test_var[idx]);
+                res->chan[ch].var += vr + tv;
                 for (int j = 0; j < k; j++) {
                     b->run[bc * k + j] += im->batch[j][idx];
                     grun[ch * k + j] += im->batch[j][idx];
                 }
                 if (cl >= 0) {
                     pn_chan_stats *cs = &res->cls[cl][ch];
+                    cvt2[cl * c + ch] += tv * tv;
                     cs->sum_d += d;
                     cs->sum_ref += im->ref[idx];
-                    cs->var += vr + (k ? 0.0 : im->test_var[idx]);
+                    cs->var += vr + tv;
                     for (int j = 0; j < k; j++) crun[((long)cl * c + ch) * k + j] += im->batch[j][idx];
                 }
             }
@@ -194,6 +225,7 @@ static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc
     long nb = (long)res->nbx * res->nby;
     if (k == 0) {
         memcpy(b->v, b->vpix, (size_t)(nb * c) * sizeof *b->v);
+        for (long bc = 0; bc < nb * c; bc++) b->nu[bc] = ws_dof(b->vpix[bc], b->vt2[bc], o);
         return;
     }
     /* With a batch the variance of every sum is the spread of that sum over the renders. */
@@ -207,7 +239,8 @@ static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc
 
 /* Per-class scores: the global gate's statistic on each class's pixels, the variance taken at
  * the null (scaled by R / X, as the global one in score form). */
-static void class_scores(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result *res)
+static void class_scores(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result *res,
+                         const double *cvt2)
 {
     if (!im->classes) return;
     res->have_classes = 1;
@@ -215,9 +248,10 @@ static void class_scores(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat
         for (int ch = 0; ch < im->nchan; ch++) {
             pn_chan_stats *s = &res->cls[cl][ch];
             double x = s->sum_d + s->sum_ref;
+            double nu = res->dof > 0 ? res->dof : ws_dof(s->var, cvt2[cl * im->nchan + ch], o);
             if (o->score_form && !im->ref_var && s->sum_ref > 0.0 && x > 0.0) s->var *= s->sum_ref / x;
             int exact;
-            s->z = sum_z(s->sum_d, s->var, s->sum_ref, res->class_pixels[cl], res->dof, o, &exact);
+            s->z = sum_z(s->sum_d, s->var, s->sum_ref, res->class_pixels[cl], nu, o, &exact);
             s->rel_bias = s->sum_ref != 0.0 ? s->sum_d / s->sum_ref : NAN;
             s->rel_stderr = s->sum_ref != 0.0 ? sqrt(s->var) / fabs(s->sum_ref) : NAN;
         }
@@ -299,7 +333,7 @@ static int pixel_scores(const pn_cmp_images *im, const pn_stat_opts *o, const bl
             int gross = 0;
             for (int ch = 0; ch < c; ch++) {
                 long idx = ((long)y * w + x) * c + ch, bc = bi * c + ch;
-                double d = (double)im->test[idx] - im->ref[idx], v = pixel_var(im, idx);
+                double d = (double)im->test[idx] - im->ref[idx], v = pixel_var(im, o, idx);
                 /* Floor at the block's mean variance: a pixel whose samples all agree (all
                  * shadow rays blocked, say) has s^2 = 0 without being exact, and a skewed
                  * integrand's s^2 is small exactly when its mean is low (validation.md).
@@ -309,7 +343,7 @@ static int pixel_scores(const pn_cmp_images *im, const pn_stat_opts *o, const bl
                     if (pooled > v) v = pooled;
                 }
                 int exact;
-                double z = sum_z(d, v, im->ref[idx], 1, res->dof, o, &exact);
+                double z = sum_z(d, v, im->ref[idx], 1, res->dof > 0 ? res->dof : o->var_dof, o, &exact);
                 if (v > 0.0) {
                     zs[res->pix_tested++] = z;
                     zsum += z;
@@ -391,7 +425,8 @@ static void block_scores(const pn_cmp_images *im, const pn_stat_opts *o, const b
         for (int ch = 0; ch < c; ch++) {
             long bc = bi * c + ch;
             int exact;
-            double z = sum_z(b->d[bc], b->v[bc], b->r[bc], b->n[bi], res->dof, o, &exact);
+            double nu = res->dof > 0 ? res->dof : b->nu[bc];
+            double z = sum_z(b->d[bc], b->v[bc], b->r[bc], b->n[bi], nu, o, &exact);
             if (o->poisson_tail && b->lam[bc] >= 0.0 && b->lam[bc] < PN_CMP_POISSON_MAX) {
                 z = pn_cmp_poisson_z(b->nobs[bc], b->lam[bc]);
                 exact = 0;
@@ -407,6 +442,7 @@ static void block_scores(const pn_cmp_images *im, const pn_stat_opts *o, const b
                 res->worst_by = (int)(bi / res->nbx);
                 res->worst_c = ch;
                 res->worst_rel = b->r[bc] != 0.0 ? b->d[bc] / b->r[bc] : NAN;
+                res->worst_dof = nu;
             }
             used++;
         }
@@ -420,13 +456,25 @@ static void block_scores(const pn_cmp_images *im, const pn_stat_opts *o, const b
     res->z_block_limit = pn_sidak_z(o->alpha_block, used > 0 ? (int)used : 1);
 }
 
-static void global_scores(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result *res)
+static void global_scores(const pn_cmp_images *im, const pn_stat_opts *o, const block_acc *b,
+                          pn_stat_result *res)
 {
-    long npix = (long)im->width * im->height;
+    long npix = (long)im->width * im->height, nb = (long)res->nbx * res->nby;
     for (int ch = 0; ch < im->nchan; ch++) {
         pn_chan_stats *s = &res->chan[ch];
+        /* Welch-Satterthwaite over the blocks: (sum V_b)^2 / sum(V_b^2 / nu_b). */
+        double nu = res->dof, sv = 0.0, sq = 0.0;
+        if (nu == 0 && o->var_dof > 0.0) {
+            for (long bi = 0; bi < nb; bi++) {
+                long bc = bi * im->nchan + ch;
+                sv += b->v[bc];
+                if (b->nu[bc] > 0.0) sq += b->v[bc] * b->v[bc] / b->nu[bc];
+            }
+            nu = sq > 0.0 ? sv * sv / sq : 0.0;
+        }
+        s->dof = nu;
         int exact;
-        s->z = sum_z(s->sum_d, s->var, s->sum_ref, npix, res->dof, o, &exact);
+        s->z = sum_z(s->sum_d, s->var, s->sum_ref, npix, nu, o, &exact);
         s->rel_bias = s->sum_ref != 0.0 ? s->sum_d / s->sum_ref : NAN;
         s->rel_stderr = s->sum_ref != 0.0 ? sqrt(s->var) / fabs(s->sum_ref) : NAN;
     }
@@ -485,29 +533,32 @@ int pn_stat_eval(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result 
     res->nby = (im->height + o->block - 1) / o->block;
     long nbc = (long)res->nbx * res->nby * c;
     block_acc b;
-    b.d = calloc((size_t)nbc * 5, sizeof(double));
+    b.d = calloc((size_t)nbc * 7, sizeof(double));
     b.n = calloc((size_t)res->nbx * res->nby, sizeof(long));
     b.run = calloc((size_t)nbc * (k ? k : 1), sizeof(double));
     b.lam = malloc((size_t)nbc * 2 * sizeof(double));
     double *grun = calloc((size_t)c * (k ? k : 1), sizeof(double));
     double *crun = calloc((size_t)PN_CMP_NCLASS * c * (k ? k : 1), sizeof(double));
+    double *cvt2 = calloc((size_t)PN_CMP_NCLASS * c, sizeof(double));
     res->block_z = calloc((size_t)nbc, sizeof(double));
     int rc = -1;
-    if (b.d && b.n && b.run && b.lam && grun && crun && res->block_z) {
+    if (b.d && b.n && b.run && b.lam && grun && crun && cvt2 && res->block_z) {
         b.nobs = b.lam + nbc;
         for (long i = 0; i < nbc; i++) b.lam[i] = -1.0, b.nobs[i] = 0.0;
         b.r = b.d + nbc;
         b.v = b.r + nbc;
         b.vpix = b.v + nbc;
         b.vref = b.vpix + nbc;
-        accumulate(im, o, &b, res, grun, crun);
+        b.vt2 = b.vref + nbc;
+        b.nu = b.vt2 + nbc;
+        accumulate(im, o, &b, res, grun, crun, cvt2);
         rc = 0;
         if (o->score_form && !im->ref_var) rc = null_variance(im, &b, res);
         if (rc == 0) {
             block_scores(im, o, &b, res);
             variance_check(&b, o, res, nbc, c);
-            global_scores(im, o, res);
-            class_scores(im, o, res);
+            global_scores(im, o, &b, res);
+            class_scores(im, o, res, cvt2);
             rc = pixel_scores(im, o, &b, res);
         }
     }
@@ -523,6 +574,7 @@ int pn_stat_eval(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result 
     free(b.lam);
     free(grun);
     free(crun);
+    free(cvt2);
     return rc;
 }
 

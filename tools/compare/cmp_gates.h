@@ -45,7 +45,26 @@
  * blocks whose expected count is large (lambda_0 >= PN_CMP_VARCHECK_MIN, where z_b is close to
  * normal) against the LOWER tail of chi^2 with that many dof: a variance layer that over-states
  * the error (which only loosens every other gate) fails here by name. An under-stated variance
- * fails block_chi2's upper tail. Not applied with correlated pixels. */
+ * fails block_chi2's upper tail. Not applied with correlated pixels.
+ *
+ * Estimated variances (opts.var_dof > 0, e.g. K - 1 for a render of K replicates): each pixel's
+ * variance is itself an estimate with var_dof degrees of freedom, so a ratio d / sqrt(v) is
+ * Student t, not normal. A block whose variance comes mostly from one or two pixels (a
+ * penumbra edge) has few dof, and one low variance estimate there gave |z| = 8.5 on an
+ * unbiased Halton render of 8 replicates. Each sum's dof follow Welch-Satterthwaite,
+ * nu = var_dof (sum v)^2 / sum v^2 (blocks; the image: (sum V_b)^2 / sum V_b^2 / nu_b), and its
+ * t is mapped to the normal score with the same tail (pn_cmp_t_to_z), as for a batch.
+ *
+ * Rare events (opts.replicate_samples = M > 0 with var_dof = K - 1 and images.visible): in a
+ * pixel whose visible fraction q of the unoccluded irradiance E0 = R / q is near 0 or 1, an
+ * occlusion (or a glimpse of the light) is a rare event: with m = min(q, 1 - q) M < 1 it is
+ * expected less than once per replicate, and when no replicate sees it their spread omits the
+ * variance it carries, so the pixel's error is scored against the smooth part's variance alone
+ * (measured: a row of pixels 0.01 inside soft_shadow's outer penumbra, 16 Halton points x 8
+ * replicates, z 3-12 each, block z 8.5, on an unbiased render). There the test's variance is
+ * floored by what the event contributes under the null, the visibility variance of N = M K
+ * samples, E0^2 q (1 - q) / N: exact for independent samples, and an upper bound that
+ * stratification cannot beat by much while m < 1 (a stratum holds the event's region or not). */
 #ifndef PN_CMP_GATES_H
 #define PN_CMP_GATES_H
 
@@ -92,6 +111,7 @@ typedef struct pn_cmp_images {
     int nbatch;            /* K independent renders behind `test`, or 0 */
     const float *const *batch;
     const unsigned char *classes; /* per pixel class code (< PN_CMP_NCLASS) for attribution, or NULL */
+    const float *visible;  /* per pixel visible fraction E / E0 (reference --visible-fraction), or NULL */
 } pn_cmp_images;
 
 /* Attribution (reported, not gated): the global statistics restricted to each class of pixels
@@ -116,6 +136,8 @@ typedef struct pn_stat_opts {
     int correlated;      /* 1: pixels share samples; block_chi2 and variance not gated (0) */
     int variance_check;  /* 1: the two-sided variance gate (default) */
     double alpha_var;    /* its alpha per tail, Sidak over channels (1e-3) */
+    double var_dof;      /* dof of each test variance value (K - 1 for K replicates); 0: exact */
+    double replicate_samples; /* samples per pixel of one replicate (rare-event floor); 0: off */
 } pn_stat_opts;
 
 void pn_stat_opts_default(pn_stat_opts *o);
@@ -126,6 +148,7 @@ typedef struct pn_chan_stats {
     double rel_bias, rel_stderr;/* sum_d / sum_ref and sqrt(var) / sum_ref (NaN if sum_ref 0) */
     int blocks_used;            /* blocks with a variance (or a mismatch) */
     double chi2, chi2_p;        /* sum of z_b^2 over those blocks, and its upper tail */
+    double dof;                 /* dof of the global variance (0: exact, normal score) */
 } pn_chan_stats;
 
 typedef struct pn_stat_result {
@@ -136,6 +159,7 @@ typedef struct pn_stat_result {
                             * blocks); owned, freed by pn_stat_result_free */
     int worst_bx, worst_by, worst_c;
     double worst_z, worst_rel; /* block z of largest |z| and its relative bias sum_d/sum_ref */
+    double worst_dof;          /* dof of that block's variance (0: exact, normal score) */
     double chi2_over_m;        /* sum of z_b^2 / blocks over all channels */
     double z_global_limit, z_block_limit, z_pixel_limit, chi2_p_limit;
     long npix, pix_tested;     /* pixel-channel values with a variance */
@@ -146,6 +170,7 @@ typedef struct pn_stat_result {
     double max_abs_z;
     int max_x, max_y, max_c;
     long poisson_blocks;       /* block-channels scored by the exact Poisson tail */
+    long floored;              /* pixel-channels whose variance the rare-event floor raised */
     int have_classes;
     long class_pixels[PN_CMP_NCLASS];
     pn_chan_stats cls[PN_CMP_NCLASS][PN_CMP_MAX_CHAN]; /* sum_d, sum_ref, var, z, rel_* only */

@@ -23,6 +23,7 @@ struct Options {
     std::string json_path, strip_path;
     std::string mask_path, bands_path;   // pov mode
     std::string classes_path;            // pixel classes for attribution (analytic, mc)
+    std::string visible_path;            // visible fractions for the rare-event floor (analytic)
     bool quiet = false;
     int threads = 0; // 0: OpenImageIO's default (all cores)
     bool exact = false;
@@ -62,6 +63,7 @@ struct Outcome {
     pn_pov_result pov{};
     std::vector<unsigned char> mask;
     std::vector<unsigned char> classes;
+    std::vector<float> visible;
     bool have_golden = false, have_golden_var = false;
     pn_golden_result golden{}, golden_var{};
     pn_gate_list gates{};

@@ -672,6 +672,25 @@ std::vector<unsigned char> read_classes(const std::string &path, int width, int 
     return cls;
 }
 
+std::vector<float> read_visible(const std::string &path, int width, int height)
+{
+    Raw raw = read_raw(path);
+    if (raw.width != width || raw.height != height)
+        fail(path + ": visible-fraction map is " + std::to_string(raw.width) + "x" +
+             std::to_string(raw.height) + ", the images are " + std::to_string(width) + "x" +
+             std::to_string(height));
+    std::vector<float> q((size_t)width * height, 0.0f);
+    for (size_t i = 0; i < q.size(); i++) {
+        float v = raw.at(0, i);
+        if (!(v >= 0.0f && v <= 1.0f))
+            fail(path + ": pixel (" + std::to_string(i % (size_t)width) + ", " +
+                 std::to_string(i / (size_t)width) + ") has visible fraction " + std::to_string(v) +
+                 " (expected a value in [0, 1] from penumbra reference --visible-fraction)");
+        q[i] = v;
+    }
+    return q;
+}
+
 void match_layout(const Image &ref, Image &test)
 {
     const Plane &r = ref.color;

@@ -53,6 +53,9 @@ std::vector<unsigned char> read_mask(const std::string &path, int width, int hei
 // A class map written by `penumbra reference --classes` (codes in channel 0); the same size as
 // the images; a value that is not a class code is an input error naming the pixel.
 std::vector<unsigned char> read_classes(const std::string &path, int width, int height);
+// A visible-fraction map written by `penumbra reference --visible-fraction` (channel 0, each
+// value in [0, 1]); the same size as the images, else InputError.
+std::vector<float> read_visible(const std::string &path, int width, int height);
 void match_layout(const Image &ref, Image &test);
 void check_values(const Image &img, const char *role, int nthreads);
 

@@ -124,6 +124,10 @@ void run_stats(Outcome &o, const std::vector<Image> &batch)
         o.classes = read_classes(o.opt.classes_path, im.width, im.height);
         im.classes = o.classes.data();
     }
+    if (!o.opt.visible_path.empty()) {
+        o.visible = read_visible(o.opt.visible_path, im.width, im.height);
+        im.visible = o.visible.data();
+    }
     char err[256] = "";
     if (pn_stat_eval(&im, &o.opt.stat, &o.stats, statistical ? &o.gates : nullptr, err,
                      sizeof err))

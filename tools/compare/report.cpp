@@ -46,8 +46,12 @@ const char *variance_form(const Outcome &o)
 void print_stats(const Outcome &o)
 {
     const pn_stat_result &s = o.stats;
+    char vdof[96];
+    std::snprintf(vdof, sizeof vdof, "variance layer of %g dof per value, t mapped to z",
+                  o.opt.stat.var_dof);
     std::string source = s.dof ? "batch means, t with " + std::to_string(s.dof) +
                                      " dof mapped to z"
+                         : o.opt.stat.var_dof > 0 ? std::string(vdof)
                                : "variance of the mean from the variance layer";
     std::printf("statistics (%s; %s):\n", source.c_str(), variance_form(o));
     std::printf("  %-4s %-26s %9s %14s %10s\n", "ch", "relative bias +- stderr", "z_g",
@@ -212,12 +216,13 @@ json_t *stats_json(const Outcome &o)
                              num(k.sum_ref), "var_sum", num(k.var), "rel_bias", num(k.rel_bias),
                              "rel_stderr", num(k.rel_stderr), "z", num(k.z), "blocks",
                              k.blocks_used, "chi2", num(k.chi2), "chi2_p", num(k.chi2_p)));
+        json_object_set_new(json_array_get(chans, c), "dof", num(k.dof));
     }
     int b = o.opt.stat.block;
-    json_t *worst = json_pack("{s:o, s:o, s:s, s:o, s:o}", "block", pixel(s.worst_bx, s.worst_by),
+    json_t *worst = json_pack("{s:o, s:o, s:s, s:o, s:o, s:o}", "block", pixel(s.worst_bx, s.worst_by),
                               "first_pixel", pixel(s.worst_bx * b, s.worst_by * b), "channel",
                               chan(o, s.worst_c).c_str(), "z", num(s.worst_z), "rel_bias",
-                              num(s.worst_rel));
+                              num(s.worst_rel), "dof", num(s.worst_dof));
     json_t *pix = json_pack(
         "{s:I, s:o, s:o, s:o, s:o, s:s, s:o, s:I, s:o, s:o, s:I}", "tested",
         (json_int_t)s.pix_tested, "mean_z", num(s.mean_z), "ks_d", num(s.ks_d), "max_abs_z",
@@ -239,6 +244,13 @@ json_t *stats_json(const Outcome &o)
                      o.opt.stat.pixel_pool, "channels", chans, "chi2_over_m", num(s.chi2_over_m),
                      "worst_block", worst, "pixels", pix, "limits", lim);
     json_object_set_new(root, "variance_check", var);
+    json_object_set_new(root, "variance_dof", num(o.opt.stat.var_dof));
+    json_object_set_new(root, "rare_event_floor",
+                        json_pack("{s:b, s:o, s:I}", "applied",
+                                  o.opt.stat.replicate_samples > 0 && o.opt.stat.var_dof > 0 &&
+                                      !o.visible.empty(),
+                                  "replicate_samples", num(o.opt.stat.replicate_samples),
+                                  "pixel_channels", (json_int_t)s.floored));
     if (s.have_classes) {
         json_t *cls = json_array();
         for (int cl = 0; cl < PN_CMP_NCLASS; cl++) {

@@ -93,6 +93,9 @@ def one(args, est, pat, seed, ref):
     cj = os.path.join(d, tag + ".json.cmp")
     cmd = [os.path.join(args.bindir, "penumbra-compare"), "--mode", "analytic", ref["exr"]]
     cmd += (["--test-batch"] + outs + ["--correlated-pixels"]) if fixed else outs
+    if not fixed and base != "independent":
+        # as validate gates replicates (budget.gate_options, matrix._gate)
+        cmd += ["--variance-dof", str(K - 1), "--replicate-samples", str(RAYS), "--visible-fraction", ref["visible"]]
     cmd += ["--classes", ref["classes"], "--json", cj, "--quiet", "--threads", "1",
             "--alpha-global", a, "--alpha-block", a, "--p-chi2", a, "--alpha-var", a]
     rc, err = sh(cmd)
@@ -127,13 +130,14 @@ def main():
     for name in sorted(set(SCENES.values())):
         exr = os.path.join(args.work, "ref_%s.exr" % name)
         cls = os.path.join(args.work, "ref_%s.classes.exr" % name)
-        if not (os.path.exists(exr) and os.path.exists(cls)):
+        vis = os.path.join(args.work, "ref_%s.visible.exr" % name)
+        if not (os.path.exists(exr) and os.path.exists(cls) and os.path.exists(vis)):
             rc, err = sh([os.path.join(args.bindir, "penumbra"), "reference",
                           os.path.join(args.src, "scenes", name + ".json"), "-o", exr, "--classes", cls,
-                          "--resolution", "%dx%d" % RES, "--quiet"])
+                          "--visible-fraction", vis, "--resolution", "%dx%d" % RES, "--quiet"])
             if rc:
                 sys.exit("reference %s failed: %s" % (name, err.strip()))
-        refs[name] = {"exr": exr, "classes": cls}
+        refs[name] = {"exr": exr, "classes": cls, "visible": vis}
     trials = [(e, p, s) for e in ESTIMATORS for p in PATTERNS for s in range(1, args.per_class + 1)]
     per_class, errors = {}, []
     with cf.ThreadPoolExecutor(args.jobs) as ex:

@@ -144,6 +144,10 @@ def gate_options(budget, cfg=None):
     opts = ["--alpha-global", a, "--alpha-block", a, "--p-chi2", a, "--alpha-var", a]
     if cfg is not None and cfg.correlated:
         opts.append("--correlated-pixels")
+    if cfg is not None and cfg.replicated:
+        # the variance layer of K replicates: each pixel's variance has K - 1 dof (compare's
+        # scores are then Student t, mapped to z; docs/compare.md)
+        opts += ["--variance-dof", str(budget.batch - 1)]
     return opts
 
 

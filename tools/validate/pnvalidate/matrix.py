@@ -87,15 +87,20 @@ def _render_all(runner, sc, cfg, rays, seeds, cdir, exrs, metas, budget):
         exrs.append(exr)
 
 
-def _gate(runner, sc, cfg, budget, exrs, cdir):
+def _gate(runner, sc, cfg, budget, exrs, cdir, rays):
     cjson, strip = os.path.join(cdir, "compare.json"), os.path.join(cdir, "strip.png")
     classes = sc.ref.get("classes")
+    extra = bud.gate_options(budget, cfg)
+    if cfg.replicated and sc.ref.get("visible"):
+        # the rare-event floor of a replicate's variance (docs/compare.md): samples per pixel
+        # of one replicate (one eye ray at the pixel centre) and the visible fractions
+        extra += ["--replicate-samples", str(rays), "--visible-fraction", sc.ref["visible"]]
     if cfg.correlated:
         rc, rep = steps.compare(runner, sc.ref["path"], None, cjson, strip, batch=exrs,
-                                extra=bud.gate_options(budget, cfg), classes=classes)
+                                extra=extra, classes=classes)
     else:
         rc, rep = steps.compare(runner, sc.ref["path"], exrs[0], cjson, strip,
-                                extra=bud.gate_options(budget, cfg), classes=classes)
+                                extra=extra, classes=classes)
     return rc, rep, cjson, strip
 
 
@@ -138,7 +143,7 @@ def run_config(runner, sc, cfg, budget, outdir, keep=False):
     exrs, metas = [], []
     try:
         _render_all(runner, sc, cfg, rays, list(range(1, k + 1)), cdir, exrs, metas, budget)
-        rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir)
+        rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir, rays)
         se = _max_stderr(rep) if rc != 2 else None
         entry["stages"].append({"shadow_rays": rays, "seeds": list(entry["seeds"]),
                                 "resolvable_bias": budget.sigmas * se if se is not None else None})
@@ -170,7 +175,7 @@ def run_config(runner, sc, cfg, budget, outdir, keep=False):
             entry["seeds"] = [bud.seed(budget, s) for s in seeds]
             entry["shadow_rays"] = rays2
             _render_all(runner, sc, cfg, rays2, seeds, cdir, exrs, metas, budget)
-            rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir)
+            rc, rep, cjson, strip = _gate(runner, sc, cfg, budget, exrs, cdir, rays2)
             se = _max_stderr(rep) if rc != 2 else None
             entry["stages"].append({"shadow_rays": rays2, "seeds": list(entry["seeds"]),
                                     "resolvable_bias": budget.sigmas * se if se is not None else None})

@@ -82,13 +82,15 @@ class ReferenceCache:
         return "ref_%s_%s_%s" % (scene_hash, res_arg(res), self.version)
 
     def get(self, scene, scene_hash, res):
-        """Returns {"status": "ok"|"unavailable", "path", "classes", "cached", "seconds",
-        "message"}; "classes" is the pixel-class map (reference --classes) beside the image."""
+        """Returns {"status": "ok"|"unavailable", "path", "classes", "visible", "cached",
+        "seconds", "message"}; "classes" is the pixel-class map (reference --classes) beside the
+        image, "visible" the visible-fraction map (reference --visible-fraction)."""
         base = os.path.join(self.dir, self.key(scene_hash, res))
         path, refused, classes = base + ".exr", base + ".refused", base + ".classes.exr"
-        if os.path.exists(path) and os.path.exists(classes):
-            return {"status": "ok", "path": path, "classes": classes, "cached": True, "seconds": None,
-                    "message": None}
+        visible = base + ".visible.exr"
+        if os.path.exists(path) and os.path.exists(classes) and os.path.exists(visible):
+            return {"status": "ok", "path": path, "classes": classes, "visible": visible, "cached": True,
+                    "seconds": None, "message": None}
         if os.path.exists(refused):
             with open(refused) as f:
                 msg = f.read().strip()
@@ -97,19 +99,20 @@ class ReferenceCache:
         # sharing the cache never see half a reference.
         fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".exr", dir=self.dir)
         os.close(fd)
-        tmp_cls = tmp[:-4] + ".classes.exr"
+        tmp_cls, tmp_vis = tmp[:-4] + ".classes.exr", tmp[:-4] + ".visible.exr"
         args = [self.runner.exe("penumbra-reference"), scene, "-o", tmp, "--resolution", res_arg(res),
-                "--threads", str(self.threads), "--quiet", "--classes", tmp_cls]
+                "--threads", str(self.threads), "--quiet", "--classes", tmp_cls, "--visible-fraction", tmp_vis]
         rc, _, err, dt = self.runner.run(args, expect=None)
         if rc == 0:
-            os.replace(tmp_cls, classes)   # the class map first: the image marks a complete entry
+            os.replace(tmp_cls, classes)   # the maps first: the image marks a complete entry
+            os.replace(tmp_vis, visible)
             os.replace(tmp, path)
             meta = os.path.splitext(tmp)[0] + ".json"
             if os.path.exists(meta):
                 os.remove(meta)
-            return {"status": "ok", "path": path, "classes": classes, "cached": False, "seconds": dt,
-                    "message": None}
-        for t in (tmp, tmp_cls):
+            return {"status": "ok", "path": path, "classes": classes, "visible": visible, "cached": False,
+                    "seconds": dt, "message": None}
+        for t in (tmp, tmp_cls, tmp_vis):
             if os.path.exists(t):
                 os.remove(t)
         msg = err.strip().splitlines()[-1] if err.strip() else "exit %d" % rc
