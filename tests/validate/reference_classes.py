@@ -10,7 +10,12 @@ Checks, at 64 x 64 (each can fail; none uses the class code's own logic to make 
   - soft_shadow has lit and penumbra pixels and the penumbra ring surrounds the occluder's shadow
     (every penumbra pixel within the light's projection through the occluder's bounding square);
   - soft_shadow without its occluder: every pixel lit;
-  - the class map is refused for probes and named as a duplicate output (exit 2).
+  - the class map is refused for probes and named as a duplicate output (exit 2);
+  - the visible-fraction map (--visible-fraction): in [0, 1] everywhere, 1 in lit pixels, 0 in
+    umbra pixels, positive in penumbra pixels (and below 1 in some); on soft_shadow it equals the reference
+    value over the value of the same scene without its occluder (an independent run: the
+    unoccluded irradiance E0), to 1e-6; without the occluder it is 1 everywhere; refused for
+    probes (exit 2, the message names the option).
 """
 import json
 import os
@@ -41,9 +46,14 @@ def main():
     pen = os.path.join(bindir, "penumbra")
     fails = []
 
+    vis = {}
+
     def ref(scene, tag):
         e, c = os.path.join(work, tag + ".exr"), os.path.join(work, tag + ".classes.exr")
-        run([pen, "reference", scene, "-o", e, "--classes", c, "--resolution", "64x64", "--quiet"])
+        v = os.path.join(work, tag + ".visible.exr")
+        run([pen, "reference", scene, "-o", e, "--classes", c, "--visible-fraction", v,
+             "--resolution", "64x64", "--quiet"])
+        vis[tag] = read(v)[..., 0]
         return read(e), read(c)[..., 0].astype(int)
 
     scenes = sorted(f[:-5] for f in os.listdir(os.path.join(src, "scenes"))
@@ -60,6 +70,18 @@ def main():
         for k in (1, 2):
             if (lum[cls == k] <= 0).any():
                 fails.append("%s: %s pixels with value 0" % (name, NAMES[k]))
+        q = vis[name]
+        if not ((q >= 0) & (q <= 1)).all():
+            fails.append("%s: visible fraction outside [0, 1]" % name)
+        if (abs(q[cls == 1] - 1) > 1e-6).any():
+            fails.append("%s: lit pixels with visible fraction %s" % (name, q[cls == 1][abs(q[cls == 1] - 1) > 1e-6][:3]))
+        if (q[cls == 3] != 0).any():
+            fails.append("%s: umbra pixels with a non-zero visible fraction" % name)
+        # Penumbra pixels have some light hidden or seen partly; a Boolean evaluation whose
+        # hidden part has no measure (an occluder touching the light's outline edge-on, as
+        # cornell_box's walls do) leaves q = 1 to float precision, so only q > 0 holds for all.
+        if (cls == 2).any() and ((q[cls == 2] <= 0).any() or not (q[cls == 2] < 1).any()):
+            fails.append("%s: penumbra pixels with visible fraction 0, or none below 1" % name)
         if (cls == 5).any():
             rad = {tuple(l["radiance"]) for l in json.load(open(path))["lights"]}
             got = {tuple(np.round(v, 4)) for v in val[cls == 5]}
@@ -83,15 +105,27 @@ def main():
     sc["shapes"] = [s for s in sc["shapes"] if s.get("material") != "occluder"]
     free = os.path.join(work, "soft_shadow_free.json")
     json.dump(sc, open(free, "w"))
-    _, cls = ref(free, "free")
+    val_free, cls = ref(free, "free")
     if not (cls == 1).all():
         fails.append("soft_shadow without its occluder: %d pixels not lit" % int((cls != 1).sum()))
+    if (abs(vis["free"] - 1) > 1e-6).any():
+        fails.append("soft_shadow without its occluder: visible fraction not 1 everywhere")
+    val_ss = read(os.path.join(work, "soft_shadow.exr"))
+    want = val_ss.sum(axis=2) / val_free.sum(axis=2)
+    dq = abs(vis["soft_shadow"] - want).max()
+    print("soft_shadow visible fraction against E / E0 of the occluder-free run: max |difference| %.2g" % dq)
+    if dq > 1e-6:
+        fails.append("soft_shadow: visible fraction differs from E / E0 by up to %g" % dq)
     probes = os.path.join(work, "p.txt")
     open(probes, "w").write("0 0 0 0 0 1\n")
     err = run([pen, "reference", free, "--probes", probes, "-o", os.path.join(work, "p.csv"),
                "--classes", os.path.join(work, "c.exr"), "--quiet"], want=2)
     if "--classes" not in err:
         fails.append("--classes with --probes: message does not name the option: %s" % err.strip())
+    err = run([pen, "reference", free, "--probes", probes, "-o", os.path.join(work, "p.csv"),
+               "--visible-fraction", os.path.join(work, "v.exr"), "--quiet"], want=2)
+    if "--visible-fraction" not in err:
+        fails.append("--visible-fraction with --probes: message does not name the option: %s" % err.strip())
     e = os.path.join(work, "same.exr")
     run([pen, "reference", free, "-o", e, "--classes", e, "--quiet", "--resolution", "8x8"], want=2)
     if fails:
