@@ -28,14 +28,14 @@ set_tests_properties(validate_quick PROPERTIES TIMEOUT 900)
 set_tests_properties(validate_planted_scale validate_planted_region validate_planted_cos
                      validate_external PROPERTIES TIMEOUT 300)
 
-# Goldens: stored files well-formed; bit-exact for the same renderer sources and seed (ctest
-# SKIP when the sources changed); statistically the same across changes; the mc check's power.
+# Goldens: stored files well-formed; bit-exact, whatever changed (differing bits fail unless the
+# same commit remakes them), and the exact check can fail; statistically the same; the mc power.
 add_test(NAME golden_files COMMAND ${PN_GOLDEN_RUN} files)
 add_test(NAME golden_exact COMMAND ${PN_GOLDEN_RUN} exact)
+add_test(NAME golden_exact_detects COMMAND ${PN_GOLDEN_RUN} exact-detects)
 add_test(NAME golden_mc COMMAND ${PN_GOLDEN_RUN} mc)
 add_test(NAME golden_mc_power COMMAND ${PN_GOLDEN_RUN} mc-power)
-set_tests_properties(golden_files golden_exact golden_mc golden_mc_power PROPERTIES LABELS "validate;golden")
-set_tests_properties(golden_exact PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(golden_files golden_exact golden_exact_detects golden_mc golden_mc_power PROPERTIES LABELS "validate;golden")
 
 # The full budget: every canonical scene x every estimator (label full; `ctest -L full`).
 add_test(NAME validate_full COMMAND ${PN_VAL_RUN} full)

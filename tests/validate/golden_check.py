@@ -6,10 +6,12 @@ usage: golden_check.py BINDIR SOURCE_DIR WORKDIR exact|mc|mc-power|files
   files     every golden listed in manifest.json exists, is < 100 KiB, has the variance layer
             and the size the manifest says; the manifest names the command and version.
   exact     each golden's command re-run (same seed): bit-identical pixels (compare --mode
-            golden --exact). Required for the renderer sources that made the goldens (same
-            digest). After a change of those sources, identical bits still pass; differing bits
-            give exit 77 (ctest SKIP) naming both digests: the mc check covers that case, and
-            tools/update-goldens makes new goldens on purpose.
+            golden --exact), whatever changed in the sources since the goldens were made.
+            Differing bits FAIL: a change that moves the renderer's numbers remakes the goldens
+            in the same commit (update-goldens, tests/golden/README.md), and the mc check then
+            shows the new goldens are statistically the old ones.
+  exact-detects  the exact check can fail: a copy of the goldens with one value of one golden
+            multiplied by 1.000001 fails it, naming that golden and only it.
   mc        each golden against a render with another seed (independent streams), two-sample
             gates (compare --mode mc). False-alarm rate: a family-wise 1 % over the goldens x 3
             gates (Sidak); the seeds are fixed, so the outcome is deterministic for a build.
@@ -23,7 +25,24 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
                                 "tools", "validate"))
 from pnvalidate import golden  # noqa: E402
 
-SKIP = 77
+
+
+def exact_check(bindir, src, work, gdir, gs, m):
+    """Re-renders every golden; returns the list of failures (empty: all bit-exact)."""
+    made, now = m["made_by"]["renderer_digest"], golden.renderer_digest(src)
+    bad = []
+    for g in gs:
+        out = os.path.join(work, g["file"])
+        golden.render(bindir, src, g, out)
+        rc, rep = golden.compare(bindir, os.path.join(gdir, g["file"]), out, out + ".json", "golden")
+        print("  %-42s %s" % (g["name"], "bit-exact" if rc == 0 else "DIFFERS (exit %d)" % rc))
+        if rc != 0:
+            bad.append("%s: bits differ from the golden (%s); a change of the renderer's numbers remakes the "
+                       "goldens in the same commit (update-goldens, tests/golden/README.md)"
+                       % (g["name"], rep.get("error") or [x["name"] for x in rep.get("gates", []) if not x["passed"]]))
+    if made != now:
+        print("note: renderer sources changed since the goldens (digest %s, now %s)" % (made, now))
+    return bad
 
 
 def main(argv):
@@ -60,26 +79,33 @@ def main(argv):
             if not g.get("command", "").startswith("penumbra render "):
                 bad.append("%s: manifest names no command" % g["name"])
     elif case == "exact":
-        made, now = m["made_by"]["renderer_digest"], golden.renderer_digest(src)
-        differ = []
-        for g in gs:
-            out = os.path.join(work, g["file"])
-            golden.render(bindir, src, g, out)
-            rc, rep = golden.compare(bindir, os.path.join(gdir, g["file"]), out, out + ".json", "golden")
-            print("  %-42s %s" % (g["name"], "bit-exact" if rc == 0 else "DIFFERS (exit %d)" % rc))
-            if rc != 0:
-                differ.append("%s: %s" % (g["name"], rep.get("error") or
-                                          [x["name"] for x in rep.get("gates", []) if not x["passed"]]))
-        if differ and made != now:
-            print("SKIP: %d golden(s) not bit-exact, and the renderer sources changed since they were made "
-                  "(digest %s, now %s): bit-exactness is not expected; the mc check applies. If the change "
-                  "of numbers is intended, run tools/update-goldens BUILD and commit tests/golden/."
-                  % (len(differ), made, now))
-            return SKIP
-        bad += ["not bit-exact for the same renderer sources and seed: " + d for d in differ]
-        if made != now:
-            print("note: renderer sources changed since the goldens (digest %s, now %s), numbers unchanged"
-                  % (made, now))
+        bad += exact_check(bindir, src, work, gdir, gs, m)
+    elif case == "exact-detects":
+        import shutil
+        import numpy as np
+        import OpenImageIO as oiio
+        copy = os.path.join(work, "perturbed")
+        shutil.rmtree(copy, ignore_errors=True)
+        shutil.copytree(gdir, copy)
+        victim = gs[0]
+        p = os.path.join(copy, victim["file"])
+        buf = oiio.ImageBuf(p)
+        spec = buf.spec()
+        px = np.array(buf.get_pixels(oiio.FLOAT))
+        y, x = np.unravel_index(np.argmax(px[..., 0]), px.shape[:2])
+        px[y, x, 0] *= np.float32(1.000001)
+        out = oiio.ImageOutput.create(p)
+        if not out or not out.open(p, spec) or not out.write_image(px) or not out.close():
+            bad.append("could not write the perturbed golden %s" % p)
+        else:
+            os.makedirs(os.path.join(work, "detects"), exist_ok=True)
+            got = exact_check(bindir, src, os.path.join(work, "detects"), copy, gs, m)
+            named = [b for b in got if b.startswith(victim["name"] + ":")]
+            if len(got) != 1 or len(named) != 1:
+                bad.append("R x 1.000001 at one pixel of %s: the exact check reported %s, expected that golden "
+                           "alone" % (victim["name"], got or "nothing"))
+            else:
+                print("ok: one value x 1.000001 in %s fails the exact check" % victim["name"])
     elif case in ("mc", "mc-power"):
         env = dict(os.environ)
         env.pop("PENUMBRA_PLANT_BIAS", None)

@@ -42,9 +42,10 @@ SPECS = [
 def renderer_digest(source_dir):
     """sha256 over the files that decide a render's numbers: the renderer's sources, its build
     flags and the Sobol table generator."""
-    files = sorted(glob.glob(os.path.join(source_dir, "src", "*.[ch]")))
+    files = sorted(glob.glob(os.path.join(source_dir, "src", "**", "*.[ch]"), recursive=True))
     files += [os.path.join(source_dir, p) for p in
-              ("CMakeLists.txt", "src/CMakeLists.txt", "tools/gen_sobol/gen_sobol.py")]
+              ("CMakeLists.txt", "src/CMakeLists.txt", "tools/gen_sobol/gen_sobol.py",
+               "tools/dev/gen_sobol/gen_sobol.py")]
     h = hashlib.sha256()
     for f in files:
         if os.path.exists(f):
