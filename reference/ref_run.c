@@ -31,7 +31,9 @@ static int pixel_item(void *ctx, size_t item, double *out, pn_ref_work *w, pn_er
     double vis = 0.0, unocc = w->unoccluded - unocc0;
     if (!emitter && w->stats.points != before.points)
         for (size_t k = 0; k < 3 * nl; k++) vis += Ebuf[k];
-    out[4] = unocc > 0.0 ? vis / unocc : 1.0;
+    /* clamped: a Boolean evaluation's rounding can leave E a hair below 0 or above E0 */
+    double q = unocc > 0.0 ? vis / unocc : 1.0;
+    out[4] = q < 0.0 ? 0.0 : q > 1.0 ? 1.0 : q;
     if (Ebuf != E) free(Ebuf);
     /* The class from the emitter evaluations this pixel made (ref_scene.c counts each one as
      * closed form = fully visible, umbra = fully hidden, or boolean = partly visible). A partial
