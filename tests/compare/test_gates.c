@@ -337,8 +337,8 @@ static void test_variance_gate(void **state)
  * with a matching variance layer; one row of 8 pixels (one block) has visible fraction q = 0.995
  * and every replicate there missed the occlusion: value 1 / q, variance layer 1e-6 (the smooth
  * part only). Unfloored, that block's z is 0.0402 / sqrt(8e-6) = 14 (block_max fails). With 16
- * samples a replicate and 8 replicates (m = 0.005 x 16 < 1) the floor E0^2 q (1 - q) / 128 =
- * 3.9e-5 a pixel gives z 0.0402 / sqrt(8 x 4e-5) = 2.3 (passes, the block limit being 4.3).
+ * samples a replicate and 8 replicates (m = 0.005 x 16 = 0.08) the floor E0^2 a (1 - m) / 128 =
+ * 3.6e-5 a pixel gives z 0.0402 / sqrt(8 x 3.7e-5) = 2.3 (passes, the block limit being 4.3).
  * The floor leaves alone what it must not touch: with 256 samples a replicate (m = 1.3) or a
  * +2 % bias in a lit block (q = 1), block_max still fails. The t scores: a pixel's z of 3.5
  * against a variance of 7 dof maps to 2.58 (P(|t_7| > 3.5) = 0.0100). */

@@ -112,10 +112,13 @@ static double test_var_at(const pn_cmp_images *im, const pn_stat_opts *o, long i
     if (!im->visible || o->replicate_samples <= 0.0 || o->var_dof <= 0.0) return v;
     double q = im->visible[idx / im->nchan], r = im->ref[idx];
     if (!(q > 0.0 && q < 1.0) || !(r > 0.0)) return v;
-    double rare = q < 1.0 - q ? q : 1.0 - q;
-    if (rare * o->replicate_samples >= 1.0) return v;
-    double e0 = r / q, n = o->replicate_samples * (o->var_dof + 1.0);
-    double floor = e0 * e0 * q * (1.0 - q) / n;
+    double a = q < 1.0 - q ? q : 1.0 - q, m = a * o->replicate_samples;
+    if (m >= 1.0) return v;
+    /* m < 1: a replicate's M points see the event's region (measure a) at most once, N in
+     * {0, 1} with P(N = 1) = m, so it adds (E0 / M)^2 m (1 - m) to one replicate's variance;
+     * over the mean of K replicates, E0^2 a (1 - m) / (M K). */
+    double e0 = r / q, k = o->var_dof + 1.0;
+    double floor = e0 * e0 * a * (1.0 - m) / (o->replicate_samples * k);
     return floor > v ? floor : v;
 }
 
@@ -158,6 +161,7 @@ typedef struct block_acc {
                                * lam = -1 where the block is scored by the normal */
     double *vt2;              /* sums of the squared test variances (opts.var_dof) */
     double *nu;               /* effective dof of each block's variance, 0: exact (normal) */
+    long *nfloor;             /* pixel-channels of each block raised by the rare-event floor */
 } block_acc;
 
 /* Welch-Satterthwaite (opts.var_dof): a sum of variance estimates v_i, each with dof nu_i, has
@@ -198,7 +202,7 @@ static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc
                 double d = (double)im->test[idx] - im->ref[idx];
                 double vr = im->ref_var ? im->ref_var[idx] : 0.0;
                 double tv = k ? 0.0 : test_var_at(im, o, idx);
-                if (!k && tv > im->test_var[idx]) res->floored++;
+                if (!k && tv > im->test_var[idx]) res->floored++, b->nfloor[bc]++;
                 b->d[bc] += d;
                 b->r[bc] += im->ref[idx];
                 b->vpix[bc] += pixel_var(im, o, idx);
@@ -397,7 +401,8 @@ static void variance_check(const block_acc *b, const pn_stat_opts *o, pn_stat_re
         double sum = 0.0;
         int used = 0;
         for (long bc = ch; bc < nbc; bc += c) {
-            if (!(b->lam[bc] >= PN_CMP_VARCHECK_MIN) || !isfinite(res->block_z[bc])) continue;
+            /* the layer is what is checked: blocks the rare-event floor raised are left out */
+            if (!(b->lam[bc] >= PN_CMP_VARCHECK_MIN) || !isfinite(res->block_z[bc]) || b->nfloor[bc]) continue;
             sum += res->block_z[bc] * res->block_z[bc];
             used++;
         }
@@ -537,12 +542,13 @@ int pn_stat_eval(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result 
     b.n = calloc((size_t)res->nbx * res->nby, sizeof(long));
     b.run = calloc((size_t)nbc * (k ? k : 1), sizeof(double));
     b.lam = malloc((size_t)nbc * 2 * sizeof(double));
+    b.nfloor = calloc((size_t)nbc, sizeof(long));
     double *grun = calloc((size_t)c * (k ? k : 1), sizeof(double));
     double *crun = calloc((size_t)PN_CMP_NCLASS * c * (k ? k : 1), sizeof(double));
     double *cvt2 = calloc((size_t)PN_CMP_NCLASS * c, sizeof(double));
     res->block_z = calloc((size_t)nbc, sizeof(double));
     int rc = -1;
-    if (b.d && b.n && b.run && b.lam && grun && crun && cvt2 && res->block_z) {
+    if (b.d && b.n && b.run && b.lam && b.nfloor && grun && crun && cvt2 && res->block_z) {
         b.nobs = b.lam + nbc;
         for (long i = 0; i < nbc; i++) b.lam[i] = -1.0, b.nobs[i] = 0.0;
         b.r = b.d + nbc;
@@ -572,6 +578,7 @@ int pn_stat_eval(const pn_cmp_images *im, const pn_stat_opts *o, pn_stat_result 
     free(b.n);
     free(b.run);
     free(b.lam);
+    free(b.nfloor);
     free(grun);
     free(crun);
     free(cvt2);

@@ -62,9 +62,11 @@
  * variance it carries, so the pixel's error is scored against the smooth part's variance alone
  * (measured: a row of pixels 0.01 inside soft_shadow's outer penumbra, 16 Halton points x 8
  * replicates, z 3-12 each, block z 8.5, on an unbiased render). There the test's variance is
- * floored by what the event contributes under the null, the visibility variance of N = M K
- * samples, E0^2 q (1 - q) / N: exact for independent samples, and an upper bound that
- * stratification cannot beat by much while m < 1 (a stratum holds the event's region or not). */
+ * floored by what the event contributes under the null: with m < 1 a replicate's M points see
+ * the event's region (measure a = min(q, 1 - q)) at most once, N in {0, 1} with P(N = 1) = m,
+ * which adds (E0 / M)^2 m (1 - m) to one replicate's variance, E0^2 a (1 - m) / (M K) to that
+ * of the mean of K. The variance check leaves out the blocks the floor raised (it tests the
+ * layer). */
 #ifndef PN_CMP_GATES_H
 #define PN_CMP_GATES_H
 
