@@ -1,3 +1,4 @@
+# tests/CMakeLists.txt - the cmocka unit-test helper and the per-area test fragments of tests/cmake/.
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 
 # Test support: the chi-square kit of the warp and light-sampler tests (support/chi2.h). It

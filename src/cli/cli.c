@@ -1,3 +1,5 @@
+/* cli.c - strict option values, memory-limit checks and sibling executables of the subcommands (see
+ * cli.h). */
 #define _GNU_SOURCE
 #include "penumbra/cli/cli.h"
 

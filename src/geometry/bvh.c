@@ -1,3 +1,5 @@
+/* bvh.c - bounding volume hierarchy: binned-SAH build over boxes into a flat node array (see
+ * bvh.h). */
 #include "geometry/bvh.h"
 
 #include <stdlib.h>

@@ -1,3 +1,4 @@
+/* camera.c - the camera frame from which primary rays are made (see camera.h). */
 #include "penumbra/geometry/camera.h"
 
 void pn_camera_frame_init(pn_camera_frame *f, const pn_camera *cam, const pn_film *film) {

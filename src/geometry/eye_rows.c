@@ -1,3 +1,5 @@
+/* eye_rows.c - first hits of a row of camera rays at once, vectorised over the row (see
+ * eye_rows.h). */
 #include "geometry/eye_rows.h"
 
 #include <math.h>

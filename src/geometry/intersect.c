@@ -1,3 +1,5 @@
+/* intersect.c - the out-of-line intersection routines: spheres, and the bounds of every primitive
+ * (see intersect.h). */
 #include "geometry/intersect.h"
 
 double pn_intersect_sphere(const pn_prim *pr, pn_vec3 org, pn_vec3 dir, double tmin, double tmax) {

@@ -1,3 +1,5 @@
+/* shadow_block.c - vectorised visibility of a block of shadow segments from one shading point (see
+ * shadow_block.h). */
 #include "geometry/shadow_block.h"
 
 #include "penumbra/testing/defect.h"

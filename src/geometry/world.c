@@ -1,3 +1,5 @@
+/* world.c - flattening a scene into primitives and the first-hit and shadow-segment queries over
+ * them (see world.h). */
 #include "penumbra/geometry/world.h"
 
 #include <stdlib.h>

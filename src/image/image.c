@@ -1,3 +1,5 @@
+/* image.c - allocation of RGB float images and their variance planes, on huge pages when possible
+ * (see image.h). */
 #define _GNU_SOURCE
 #include "penumbra/image/image.h"
 

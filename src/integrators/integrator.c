@@ -1,3 +1,5 @@
+/* integrator.c - the estimator set-up, the planted-bias hook and the dispatch of each shading point
+ * to its estimator (see integrator.h). */
 #include "penumbra/integrators/integrator.h"
 
 #include <stdlib.h>

@@ -1,3 +1,5 @@
+/* disk_solid_angle.c - the closed-form solid angle of a disk and its elliptic cone, via Carlson's
+ * integrals (see disk_solid_angle.h). */
 #include "penumbra/lights/disk_solid_angle.h"
 
 #include <math.h>

@@ -1,3 +1,5 @@
+/* light_sampler.c - area sampling of the scene's lights, warp names and light selection (see
+ * light_sampler.h). */
 #include "penumbra/lights/light_sampler.h"
 
 #include <stdio.h>

@@ -1,3 +1,5 @@
+/* solid_angle.c - sampling, pdf and inverse of lights by the solid angle they subtend (see
+ * solid_angle.h). */
 #include "penumbra/lights/solid_angle.h"
 
 #include <math.h>

@@ -1,3 +1,5 @@
+/* spherical_rect.c - uniform solid-angle sampling of rectangles and its inverse (see
+ * spherical_rect.h). */
 #include "penumbra/lights/spherical_rect.h"
 
 #include <math.h>

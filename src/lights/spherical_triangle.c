@@ -1,3 +1,5 @@
+/* spherical_triangle.c - the solid angle of a triangle and uniform solid-angle sampling of it (see
+ * spherical_triangle.h). */
 #include "penumbra/lights/spherical_triangle.h"
 
 #include <math.h>

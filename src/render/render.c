@@ -1,3 +1,5 @@
+/* render.c - the tiled, multi-threaded, deterministic image and probe loops and the stop request
+ * (see render.h). */
 #define _GNU_SOURCE
 #include "penumbra/render/render.h"
 

@@ -1,3 +1,4 @@
+/* lowdisc.c - scrambled Halton and Owen-scrambled Sobol sequences (see lowdisc.h). */
 #include "penumbra/sampling/lowdisc.h"
 
 #include "penumbra/util/rng.h"

@@ -1,3 +1,4 @@
+/* pattern.c - the 2D sample patterns of a pixel (see pattern.h). */
 #include "penumbra/sampling/pattern.h"
 
 #include <math.h>

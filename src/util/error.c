@@ -1,3 +1,4 @@
+/* error.c - setting and clearing the one error value (see error.h). */
 #include "penumbra/util/error.h"
 
 #include <stdarg.h>

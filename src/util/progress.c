@@ -1,3 +1,4 @@
+/* progress.c - the progress bar on stderr (see progress.h). */
 #include "penumbra/util/progress.h"
 
 #include <stdio.h>
