@@ -1,4 +1,4 @@
-# The analytic reference (issue 4): exact irradiance with CGAL-exact visibility.
+# The analytic reference: exact irradiance with CGAL-exact visibility.
 #
 # The closed forms, the scene walk and the CLI are C11 (reference/*.c); C++17 is used only for the
 # CGAL Boolean operations, in vis_poly.cpp and vis_circle.cpp behind pn_visibility.h. Each CGAL

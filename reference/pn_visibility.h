@@ -1,5 +1,5 @@
 /* pn_visibility.h - the exactly visible part of one light from one receiver point (C API of
- * the CGAL code in vis_*.cpp; reference-math.md "Exact visibility").
+ * the CGAL code in vis_*.cpp; docs/reference.md "Method" and "Exactness").
  *
  * The light lives in its own plane, P(s, t) = o + s e1 + t e2 (e1 x e2 facing x). Its region in
  * (s, t) is a convex polygon (a parallelogram is the unit square, a triangle the unit triangle:

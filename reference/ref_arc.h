@@ -1,5 +1,5 @@
 /* ref_arc.h - circular arcs in the contour form, and the unoccluded disk light
- * (reference-math.md "Disks").
+ * (docs/reference.md "The arc closed form").
  *
  * An arc is p(phi) = c + r (cos(phi) u + sin(phi) v), u and v orthonormal; phi runs from phi0 to
  * phi1, so phi1 > phi0 turns counter-clockwise about u x v. Its contour term (same convention as

@@ -2,7 +2,7 @@
  *
  * Processes rather than threads because the thread safety of CGAL's lazy exact kernel (shared
  * reference-counted DAG nodes, static caches in the arrangement traits) is not established
- * (reference-math.md); forked workers share nothing but an anonymous shared mapping holding the
+ * (docs/reference.md); forked workers share nothing but an anonymous shared mapping holding the
  * results, a work counter and the first error. Every item is computed independently from the
  * same inputs, so the output is bit-identical for any number of processes. */
 #ifndef PN_REF_PARALLEL_H

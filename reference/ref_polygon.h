@@ -1,4 +1,4 @@
-/* ref_polygon.h - Lambert's closed form for polygonal boundaries (reference-math.md "Polygons").
+/* ref_polygon.h - Lambert's closed form for polygonal boundaries (docs/reference.md "Method").
  *
  * Everything the reference integrates is written as the contour (Stokes) form
  *     E/L = -1/2 * closed-integral n . ((p - x) x dp) / |p - x|^2

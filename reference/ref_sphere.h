@@ -1,5 +1,5 @@
 /* ref_sphere.h - the unoccluded sphere light (Snyder 1996, MSR-TR-96-11) and its equivalent disk
- * (reference-math.md "Spheres").
+ * (docs/reference.md "Method").
  *
  * A uniform Lambertian sphere seen from x radiates exactly like its silhouette ("right") disk:
  * the disk in the plane perpendicular to x -> centre at distance d cos^2(sigma) from x, radius

@@ -3,8 +3,8 @@
 // disks to the circle-segment engine (vis_circle.cpp).
 //
 // Epick (inexact constructions) is not usable for the Booleans (precondition failures and
-// segfaults on most points, reference-math.md); Epick appears here only for predicates on double
-// coordinates, which it evaluates exactly.
+// segfaults on most points, docs/reference.md "Exactness"); Epick appears here only for
+// predicates on double coordinates, which it evaluates exactly.
 #include <CGAL/Boolean_set_operations_2.h>
 #include <CGAL/Polygon_2.h>
 #include <CGAL/Polygon_set_2.h>

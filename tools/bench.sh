@@ -96,7 +96,7 @@ if [ -x "$REF" ]; then
   fi
 fi
 
-# The analytic reference of the soft-shadow scene at 512x512 (issue 4: goal < 5 s wall on 2 cores).
+# The analytic reference of the soft-shadow scene at 512x512 (goal < 5 s wall on 2 cores).
 if [ -x "$REF" ]; then
   echo
   echo "reference, scenes/soft_shadow.json at 512x512, 2 processes:"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tools/sanitize.sh - the sanitizer suite (issue 8, docs/hardening.md).
+# tools/sanitize.sh - the sanitizer suite (docs/hardening.md).
 #
 #   tools/sanitize.sh [--build-dir DIR] [--plain-dir DIR] [--jobs N] [--no-valgrind] [--no-tests]
 #                     [--require-valgrind]

@@ -1,4 +1,4 @@
-/* integrator_sa.c - solid-angle light sampling and its MIS with cosine sampling (issue 3). */
+/* integrator_sa.c - solid-angle light sampling and its MIS with cosine sampling. */
 #include "integrators/integrator_impl.h"
 
 #include <string.h>

@@ -1,4 +1,4 @@
-/* sa_block.h - solid-angle sampling of a block of directions at once (issue 3).
+/* sa_block.h - solid-angle sampling of a block of directions at once.
  *
  * The scalar samplers (spherical_rect.c, spherical_triangle.c) cost ~0.3 us per sample: six
  * divisions, five square roots and libm's sin/cos, none of which vectorise behind a call. Here a

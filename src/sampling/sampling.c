@@ -1,4 +1,4 @@
-/* sampling.c - the warps of sampling.h. Derivations are in sampling-spec.md sections 2-3; each
+/* sampling.c - the warps of sampling.h. docs/sampling.md section 1 describes them; each
  * inverse is the forward map solved for u, written so that it loses no precision where the
  * forward map is well conditioned. */
 #include "penumbra/sampling/sampling.h"

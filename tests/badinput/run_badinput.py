@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""run_badinput.py - the table-driven bad-input test (issue 8; the table is cases.toml).
+"""run_badinput.py - the table-driven bad-input test (the table is cases.toml).
 
     run_badinput.py --bin BINDIR [--src SRCDIR] [--table FILE] [--only REGEX] [-v]
     run_badinput.py --bin BINDIR --write-doc docs/hardening.md

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Every estimator agrees with area sampling on every canonical scene (issue 3): two independent
+# Every estimator agrees with area sampling on every canonical scene: two independent
 # renders (different seeds, independent pattern, pixel centres, so the variance layers are
 # calibrated) compared by `penumbra compare --mode mc` (two-sample global, block and per-pixel
-# gates, validation.md). Gates are run at family alpha 1e-4 each (4 gates x 24 comparisons: a
+# gates, docs/validate.md). Gates are run at family alpha 1e-4 each (4 gates x 24 comparisons: a
 # correct renderer fails a given seed set with probability < 1e-2; the seeds are fixed, so the
 # outcome is reproducible). Mutations (the naive disk and triangle warps, a planted bias) must be
 # caught at the same alphas.

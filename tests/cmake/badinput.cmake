@@ -1,4 +1,4 @@
-# The bad-input table (issue 8, docs/hardening.md): tests/badinput/cases.toml lists one class of
+# The bad-input table (docs/hardening.md): tests/badinput/cases.toml lists one class of
 # bad input per case (files, command, exit status, message regex); run_badinput.py runs them on
 # the built binaries (render; reference and compare when built) and prints "N passed, M failed".
 find_program(PN_BADINPUT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -1,4 +1,4 @@
-# Fuzzing (issue 8, docs/hardening.md): the scene loader, the probe reader, the renderer's EXR
+# Fuzzing (docs/hardening.md): the scene loader, the probe reader, the renderer's EXR
 # reader and the comparison tool's OpenImageIO reader.
 #
 # Every build (any compiler) gets replay drivers, fuzz_replay_<target>: the target's code with a

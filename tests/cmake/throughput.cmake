@@ -1,4 +1,4 @@
-# The batched shadow-sample kernel (issue 9): block-size independence, fan visibility, lanes.
+# The batched shadow-sample kernel: block-size independence, fan visibility, lanes.
 # test_throughput_b24 compiles its own copies of the block kernels with PN_BLOCK=24; their
 # objects come before the library on the link line, so the library's members with the same
 # symbols are never pulled in. It only dumps renders; test_throughput compares them bit for bit.

@@ -1,4 +1,4 @@
-# penumbra validate (issue 7, docs/validate.md) and the golden references (tests/golden/README.md).
+# penumbra validate (docs/validate.md) and the golden references (tests/golden/README.md).
 # Scripts run with /usr/bin/python3 (numpy, OpenImageIO, matplotlib); outputs go to
 # build/tests/validate-work (the reference cache is shared there: validate-work/.penumbra-cache).
 set(PN_VAL_PY /usr/bin/python3)

@@ -73,7 +73,7 @@ CAL_CASES = [  # (name, scenario, mode, extra args)
     ("shadow-64spp", "shadow", "analytic", []),
     ("smooth-wald", "smooth", "analytic", ["--wald"]),
 ]
-# Negative controls: the configurations validation.md warns about, expected to reject most
+# Negative controls: the configurations docs/validate.md warns about, expected to reject most
 # unbiased renders (measured over seeds 1000-1019: shadow-wald 16/20, skewed-nopool 20/20). The
 # check asks for at least half of the seeds run, far above the ~1 % a calibrated gate gives.
 # They justify the defaults, and fail if the generator stops producing the skew the gates must

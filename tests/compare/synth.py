@@ -9,7 +9,7 @@ sample stream, i.e. perfectly correlated, as for a white light on a coloured sur
   shadow   a penumbra ramp across the image with an umbra and a lit part: each sample is
            E * (0.5 + U) * V with V ~ Bernoulli(p(x,y)) (shadow-ray visibility). In the
            umbra every sample is 0 (variance 0, reference 0); near it s^2 is correlated with
-           the mean - the case where per-pixel tests fail (validation.md).
+           the mean - the case where per-pixel tests fail (docs/validate.md).
   skewed   V ~ Bernoulli(p) with p in [0.02, 0.3] everywhere and an exponential (skewness 2)
            magnitude: heavy right tail, most pixels see few non-zero samples.
 

@@ -56,11 +56,11 @@ static std::string scratch_path(int ext)
 
 // PN_FUZZ_RING=DIR: input n is written to DIR/<n, 10 digits>.<ext> instead of the scratch
 // file, read from there and kept; input n - 8192 is deleted. A heap corruption that only a
-// later input trips over (ASan's allocator check, sessions 4-5) leaves no artifact of its
-// writer; with the ring, the last 8192 inputs replay in order in one process
+// later input trips over (ASan's allocator check, in the 18 December 2026 campaigns) leaves
+// no artifact of its writer; with the ring, the last 8192 inputs replay in order in one process
 // (tests/fuzz/replay_ring.sh), which is how the MinIsWhite TIFF was found (docs/hardening.md,
 // finding 12). DIR should be a tmpfs: on ext4 each close after a rewrite flushed the file
-// (session 6, with a copying shim: ~1650 inputs/s against ~3300).
+// (measured 18 December 2026, with a copying shim: ~1650 inputs/s against ~3300).
 static std::string ring_path(const char *dir, int ext)
 {
     static unsigned long n = 0;

@@ -5,7 +5,7 @@
  *     name, *out left zeroed;
  *   - accepted input: the documented invariants of pn_scene (limits, at least one light, valid
  *     material indices, unit disk normals, finite values, a 16-hex-digit hash), and then "a
- *     valid scene never yields NaN/Inf" (issue 8): the scene is rendered at <= 4x3 pixels,
+ *     valid scene never yields NaN/Inf": the scene is rendered at <= 4x3 pixels,
  *     1 eye ray, <= 4 shadow rays, with the estimator the scene names, and every pixel value and
  *     variance must be finite and >= 0. */
 #include <math.h>

@@ -8,7 +8,7 @@
       --plant (a deliberately wrong export) passes only when compare fails and at least the
       listed gates fail: the bands catch that mistake.
   pov_test.py claim --bin DIR --work DIR --res R --grid N --max-brightness B --max-median M S...
-      The issue's claim for the spotgrid form (~1e-3 relative at N = 64 away from edges), with
+      The stated accuracy of the spotgrid form (~1e-3 relative at N = 64 away from edges), with
       one threshold for every scene (label povray-full).
   pov_test.py cli   --bin DIR --work DIR
       The command-line contracts of penumbra export-pov, pov and pov-mask: bad input is exit 2

@@ -27,7 +27,7 @@ static const char *ortho_scene =
     "\"shapes\":[{\"type\":\"parallelogram\",\"origin\":[-2,-2,0],\"edge1\":[4,0,0],\"edge2\":[0,4,0],\"material\":\"m\"}],"
     "\"lights\":[{\"type\":\"disk\",\"center\":[0,0,2],\"normal\":[0,0,-1],\"radius\":0.5,\"radiance\":[1,1,1]}]}";
 
-/* scene-format.md: pixel (i, j) sees x = -2 + 4(i+0.5)/W, y = 2 - 4(j+0.5)/H. */
+/* docs/scene-format.md: pixel (i, j) sees x = -2 + 4(i+0.5)/W, y = 2 - 4(j+0.5)/H. */
 static void test_ortho_pixel_mapping(void **st) {
     (void)st;
     pn_scene s = load(ortho_scene);

@@ -1,9 +1,9 @@
 /* test_reference_scenes.c - the reference on the canonical scenes and through its CLI.
  *
  * Expected values: Howell B-3 (by superposition of corner rectangles) at the point below the
- * soft-shadow light, the pixel mapping of scene-format.md written out by hand, exit statuses and
- * the probe CSV header of the issue. PN_REF_FULL=1 (ctest label "full") renders every canonical
- * scene at its own film size through the CLI, and the soft-shadow scene at 512x512. */
+ * soft-shadow light, the pixel mapping of docs/scene-format.md written out by hand, exit statuses
+ * and the probe CSV header (docs/output-files.md). PN_REF_FULL=1 (ctest label "full") renders
+ * every canonical scene at its own film size through the CLI, and the soft-shadow scene at 512x512. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -144,7 +144,7 @@ static void test_process_count_determinism(void **state) {
 }
 
 /* Pixel (i, j) shows the point x = -2 + 4 (i + 0.5)/W, y = 2 - 4 (j + 0.5)/H of the top-down
- * view (scene-format.md): its value is rho/pi E there. */
+ * view (docs/scene-format.md): its value is rho/pi E there. */
 static void test_pixel_mapping(void **state) {
     (void)state;
     pn_scene sc;
@@ -218,7 +218,7 @@ static void test_cli_exit_statuses_and_outputs(void **state) {
                      "\"lights\":[{\"type\":\"disk\",\"center\":[0,0,2],\"normal\":[0,0,-1],\"radius\":0.5,\"radiance\":[1,1,1]}]}");
     snprintf(cmd, sizeof cmd, "%s/bin/penumbra-reference %s -o %s/x.exr --quiet 2>%s/err.txt", PN_BINARY_DIR, path, d, d);
     assert_int_equal(run(cmd), 2);
-    /* probes: the issue's header, then per-light columns; values equal the library's */
+    /* probes: the documented header, then per-light columns; values equal the library's */
     snprintf(path, sizeof path, "%s/p.txt", d);
     write_file(path, "# two probes\n0 0 0 0 0 1\n0.9, -0.3, 0, 0, 0, 1\n");
     snprintf(cmd, sizeof cmd, "%s/bin/penumbra-reference %s --probes %s -o %s/p.csv --json %s/p.json --quiet", PN_BINARY_DIR,

@@ -83,8 +83,8 @@ static double howell_corner(double a, double b, double c) {
 static const char *square_light = "{\"type\":\"parallelogram\",\"origin\":[-0.5,-0.5,2],\"edge1\":[0,1,0],"
                                   "\"edge2\":[1,0,0],\"radiance\":[20,20,20]%s}";
 
-/* E = pi L F with F = 4 F_corner(0.5, 0.5, 2) below the centre of the soft-shadow light. (The issue's
- * "E = 4 L F" omits the pi of E/L = pi F: reference-math.md "Conventions".) */
+/* E = pi L F with F = 4 F_corner(0.5, 0.5, 2) below the centre of the soft-shadow light. (A bare
+ * "E = 4 L F" omits the pi of E/L = pi F: docs/reference.md.) */
 static void test_square_light_all_estimators(void **st) {
     (void)st;
     char l[512];

@@ -1,4 +1,4 @@
-/* test_scene_errors.c - one test per class of rejected scene input (issue 2).
+/* test_scene_errors.c - one test per class of rejected scene input.
  *
  * Each case is a small scene that differs from a valid one in one place, and the exact one-line
  * message expected for it: file, JSON path, problem and the offending value. The expected

@@ -203,7 +203,7 @@ static void test_sidak(void **state) {
         check_rel("sidak alpha", pn_sidak_alpha(0.01, (int)ref[i][0]), ref[i][1], 1e-13);
         check_rel("sidak z", pn_sidak_z(0.01, (int)ref[i][0]), ref[i][2], 1e-13);
     }
-    /* The figures validation.md quotes. */
+    /* The figures docs/validate.md quotes. */
     assert_true(fabs(pn_sidak_z(0.01, 768) - 4.36) < 0.005);
     assert_true(fabs(pn_sidak_z(0.01, 4096) - 4.71) < 0.005);
 }

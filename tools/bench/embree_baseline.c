@@ -1,4 +1,4 @@
-/* embree_baseline.c - the Embree 3 packet baseline of `make bench` (performance.md): the canonical
+/* embree_baseline.c - the Embree 3 packet baseline of `make bench` (docs/performance.md): the canonical
  * estimator written the way a float renderer on Embree would write it, to measure penumbra's
  * shadow-ray throughput against side by side on the same machine, in the same run.
  *

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Variance and efficiency of the light-sampling estimators on the canonical scenes (issue 3).
+"""Variance and efficiency of the light-sampling estimators on the canonical scenes.
 
 For every scene and estimator: one render (pixel centres, independent pattern, so the variance
 layer is the true variance of each pixel estimate), its mean relative variance (mean V / mean

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Relative RMSE against the analytic reference, per pattern and estimator (issue 3).
+"""Relative RMSE against the analytic reference, per pattern and estimator.
 
 For one scene: the analytic reference at the given resolution (`penumbra reference`, cached in
 --work), then for every pattern x estimator x shadow-ray count a render at pixel centres (so the

@@ -1,4 +1,4 @@
-# POV-Ray cross-check (issue 6, docs/povray.md): the exporter, the POV-Ray runner and the
+# POV-Ray cross-check (docs/povray.md): the exporter, the POV-Ray runner and the
 # shadow-class mask, all C11 on penumbra_core (our loader, camera, world, EXR writer).
 add_library(pn_povray STATIC pov_cells.c pov_writer.c pov_cli.c)
 target_include_directories(pn_povray PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

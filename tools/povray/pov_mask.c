@@ -1,7 +1,7 @@
 /* pov_mask.c - penumbra-pov-mask: which pixels see a point in a penumbra.
  *
  * POV-Ray's native area_light shades with separable shadows (visible fraction x unshadowed sum,
- * povray-model.md), so it equals our integral only where a receiver sees all of every light or
+ * docs/povray.md), so it equals our integral only where a receiver sees all of every light or
  * none of it. This tool classifies the point seen through each pixel centre (camera.h, world.h)
  * by testing a shadow segment to every node of the light's cells (pov_cells.h, the same nodes
  * as the spotgrid form): lit (no node blocked), umbra (all blocked), penumbra (some), and

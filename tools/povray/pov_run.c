@@ -6,7 +6,7 @@
  *     +I<scene.pov> +Oout.exr +FE +W<w> +H<h> -D -P -V -A +WT<threads>
  * (-D: the system povray.ini turns the display on; -A: one ray through each pixel centre; +WT1
  * by default: deterministic, and timing comparable with one of our threads). Its EXR is half
- * float (2^-11 relative quantisation, povray-model.md); we read it and write float32 in our
+ * float (2^-11 relative quantisation, docs/povray.md); we read it and write float32 in our
  * layout (exr_io.h) with the provenance as attributes, plus a JSON sidecar with the timing. */
 #define _GNU_SOURCE
 #include <errno.h>

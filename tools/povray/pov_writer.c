@@ -175,7 +175,7 @@ static void put_light(FILE *fp, const light_text *t) {
     fprintf(fp, " fade_distance %.17g fade_power 2 }\n", PN_POV_FADE_DISTANCE);
 }
 
-/* POV colour per unit radiance and unit area: 1/(2 pi fd^2) (povray-model.md, "grid of
+/* POV colour per unit radiance and unit area: 1/(2 pi fd^2) (docs/povray.md, "grid of
  * spotlights"): the 1/pi of the BRDF and the 1/(2 fd^2) of the fade trick. */
 static double colour_per_radiance_area(const pn_pov_opts *o) {
     return o->plant.scale / (2.0 * PN_PI * PN_POV_FADE_DISTANCE * PN_POV_FADE_DISTANCE);

@@ -1,7 +1,7 @@
 /* pov_writer.h - a penumbra scene as POV-Ray 3.7 scene text, in two light models.
  *
- * The facts behind every number written here are measured in ../shared/design/povray-model.md
- * and summarised in docs/povray.md. In short, POV-Ray shades a diffuse point as
+ * The facts behind every number written here are measured and described in docs/povray.md.
+ * In short, POV-Ray shades a diffuse point as
  *     pigment * diffuse * cos_x * colour * fade(d) * spot * visibility     (no 1/pi, no 1/d^2)
  * so each light becomes point lights with
  *   - fade_distance fd, fade_power 2, and the colour multiplied by 1/(2 fd^2): fade(d) =
@@ -36,7 +36,7 @@
 
 typedef enum pn_pov_form { PN_POV_NATIVE, PN_POV_SPOTGRID } pn_pov_form;
 
-#define PN_POV_DEFAULT_GRID_SPOTGRID 64 /* ~1e-3 relative in penumbrae (povray-model.md) */
+#define PN_POV_DEFAULT_GRID_SPOTGRID 64 /* ~1e-3 relative in penumbrae (docs/povray.md) */
 #define PN_POV_DEFAULT_GRID_NATIVE 17   /* 2^4 + 1: POV's recursive visibility uses all nodes */
 #define PN_POV_FADE_DISTANCE 0.001
 

@@ -1,4 +1,4 @@
-# penumbra-validate: the validation driver (issue 7, docs/validate.md). A /usr/bin/python3
+# penumbra-validate: the validation driver (docs/validate.md). A /usr/bin/python3
 # program: it only runs our executables (render, reference, compare, pov), reads their outputs
 # with OpenImageIO's Python binding and writes the report with matplotlib plots. The package is
 # copied next to the binaries so a build directory is self-contained; the script finds the

@@ -1,4 +1,4 @@
-/* camera.h - primary rays and the pixel mapping (scene-format.md "Camera").
+/* camera.h - primary rays and the pixel mapping (docs/scene-format.md "Camera").
  *
  * Pixel (i, j): column i to the right, row j = 0 at the TOP. A film position (px, py) in pixel
  * units has the pixel centre at (i + 0.5, j + 0.5); the ray for it passes through the point

@@ -52,7 +52,7 @@ typedef struct pn_hit {
 
 typedef struct pn_world pn_world;
 
-/* Visibility back-end for shadow-segment queries (issue 9). AUTO chooses per scene: brute force
+/* Visibility back-end for shadow-segment queries. AUTO chooses per scene: brute force
  * (shadow_block.c's vectorised block test) up to 48 primitives, beyond that Embree (our BVH in a
  * build without Embree): measured crossover ~50 primitives; on the 99,840-triangle benchmark
  * Embree is about 2x faster than our BVH (README's table). Every back-end decides in double with

@@ -1,4 +1,4 @@
-/* integrator.h - Monte Carlo estimators of irradiance at a diffuse point (sampling-spec.md s.4).
+/* integrator.h - Monte Carlo estimators of irradiance at a diffuse point (docs/sampling.md).
  *
  * E(x) = sum over lights of integral L_e(y) V(x,y) cos(theta_x) cos(theta_y) / |x-y|^2 dA(y).
  * One sample of an estimator is an unbiased estimate of E(x) (RGB), whatever the strategy:

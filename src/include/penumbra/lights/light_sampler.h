@@ -5,9 +5,9 @@
  * default; concentric and rejection as alternatives; the deliberately wrong naive map only as a
  * planted bias for validation tests), spheres over their whole surface, meshes by picking a
  * triangle in proportion to its area. One light per shadow ray is picked in proportion to its
- * power, uniformly, or every light is sampled (scene-format.md, light_selection).
+ * power, uniformly, or every light is sampled (docs/scene-format.md, light_selection).
  *
- * Discrete choices keep the stratification of the pattern point (issue 3): the light, and a mesh
+ * Discrete choices keep the stratification of the pattern point: the light, and a mesh
  * light's triangle, are picked by inverting a CDF (pn_distrib1d, binary search) with u.x, and u.x
  * is then remapped to its position inside the chosen interval, (u.x - cdf[i]) / pmf[i], which is
  * again uniform on [0, 1) given the choice and monotone in u.x, so the pattern's strata stay

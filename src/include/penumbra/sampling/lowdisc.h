@@ -2,8 +2,8 @@
  *
  * Every value is a pure function of (index, dimension, key): no state, so sample i of pixel p is
  * the same for any thread count or tile order. Keys come from rng.h (pn_rng_key(seed, pixel,
- * purpose)); a key fixes one random scramble, and distinct keys give independent scrambles (the
- * per-pixel decorrelation of sampling-spec.md s.5).
+ * purpose)); a key fixes one random scramble, and distinct keys give independent scrambles (so
+ * neighbouring pixels are decorrelated).
  *
  * Halton (Halton 1960): radical inverse of the index in the dim-th prime base. Scrambled by
  * nested random digit permutations (Owen 1995, "Randomly permuted (t,m,s)-nets and

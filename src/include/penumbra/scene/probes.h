@@ -1,4 +1,4 @@
-/* probes.h - the probe file: points at which irradiance is wanted (scene-format.md "Probes").
+/* probes.h - the probe file: points at which irradiance is wanted (docs/scene-format.md "Probes").
  *
  * One probe per line: `x y z nx ny nz`, separated by spaces, tabs or single commas; `#` starts a
  * comment that runs to the end of the line; blank lines are ignored. The normal must be non-zero

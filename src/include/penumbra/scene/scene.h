@@ -14,7 +14,7 @@
 #include "penumbra/util/error.h"
 #include "penumbra/util/vec.h"
 
-/* Limits that keep absurd input from exhausting the machine (issue 8 may refine them). */
+/* Limits that keep absurd input from exhausting the machine. */
 #define PN_MAX_FILM_DIM 16384          /* pixels per side */
 #define PN_MAX_FILM_PIXELS (1u << 26)  /* 64 Mpixel */
 #define PN_MAX_SAMPLES 1048576         /* spp and shadow_rays, each */

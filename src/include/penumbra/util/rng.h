@@ -3,7 +3,7 @@
  * A uniform is a pure function of (key, counter): the key names a stream (seed, pixel, purpose),
  * the counter a position in it (sample index x dimensions + dimension). No generator state moves
  * between threads or pixels, so an image is bit-identical for any thread count, tile order or
- * batch size (issue 9). The mixer is SplitMix64's finaliser (Steele, Lea & Flood 2014), applied to
+ * batch size. The mixer is SplitMix64's finaliser (Steele, Lea & Flood 2014), applied to
  * key + counter * golden gamma: for a fixed key that is exactly the SplitMix64 sequence, which
  * passes BigCrush; distinct keys are made by hashing, so streams do not overlap in practice. */
 #ifndef PN_RNG_H
