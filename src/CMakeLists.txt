@@ -65,7 +65,7 @@ option(PN_TEST_HOOKS "Also build the test-hooks CLI build/test-hooks/bin/penumbr
 if(PN_TEST_HOOKS)
   pn_add_core(penumbra_core_test_hooks)
   target_compile_definitions(penumbra_core_test_hooks PUBLIC PN_TEST_DEFECTS=1)
-  # What other directories add to penumbra_core (the generated Sobol table, tools/gen_sobol).
+  # What other directories add to penumbra_core (the generated Sobol table, tools/dev/gen_sobol).
   target_include_directories(penumbra_core_test_hooks PRIVATE $<TARGET_PROPERTY:penumbra_core,INCLUDE_DIRECTORIES>)
   add_dependencies(penumbra_core_test_hooks penumbra_core)
   pn_add_cli(penumbra_cli_test_hooks penumbra_core_test_hooks)

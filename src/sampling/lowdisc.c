@@ -2,7 +2,7 @@
 #include "penumbra/sampling/lowdisc.h"
 
 #include "penumbra/util/rng.h"
-/* Generated at build time by tools/gen_sobol (in the build tree, never committed). */
+/* Generated at build time by tools/dev/gen_sobol (in the build tree, never committed). */
 #include "pn_sobol_table.h"
 
 static const unsigned pn_primes[PN_HALTON_MAX_DIMS] = {

@@ -57,7 +57,7 @@ class Case:
         self.leaves = d.get("leaves", [])
         self.requires = d.get("requires")
         self.known_bug = d.get("known_bug")
-        # PN_TIMEOUT_SCALE: tools/sanitize.sh sets it for the ASan build, whose binaries start
+        # PN_TIMEOUT_SCALE: tools/dev/sanitize.sh sets it for the ASan build, whose binaries start
         # and run 3-5x slower; a limit is about this build's speed, not the wall clock's.
         self.timeout = float(d.get("timeout", 60)) * float(os.environ.get("PN_TIMEOUT_SCALE", "1"))
         # cpu_limit: CPU seconds the command may use (RLIMIT_CPU, same scale), for a row whose

@@ -4,12 +4,12 @@
 # Every build (any compiler) gets replay drivers, fuzz_replay_<target>: the target's code with a
 # plain main() that runs it on files. The default suite replays the checked-in regression inputs
 # (tests/fuzz/regressions/<target>/: every crash ever found) and the seed corpus with them, so a
-# fixed crash stays fixed, also in the sanitizer build (tools/sanitize.sh).
+# fixed crash stays fixed, also in the sanitizer build (tools/dev/sanitize.sh).
 #
 # The libFuzzer executables fuzz_<target> exist only in a clang build configured with
-# -DPENUMBRA_FUZZ=ON; tools/fuzz.sh makes one in build-fuzz/ and runs them.
+# -DPENUMBRA_FUZZ=ON; tools/dev/fuzz.sh makes one in build-fuzz/ and runs them.
 set(PN_FUZZ_DIR ${PROJECT_SOURCE_DIR}/tests/fuzz)
-option(PENUMBRA_FUZZ "Build the libFuzzer targets (clang only; tools/fuzz.sh does it)" OFF)
+option(PENUMBRA_FUZZ "Build the libFuzzer targets (clang only; tools/dev/fuzz.sh does it)" OFF)
 
 # The OpenImageIO target compiles tools/compare/image_io.cpp into itself (read-only use of the
 # comparison tool's sources), so it needs C++ and OpenImageIO.
@@ -86,14 +86,14 @@ if(PENUMBRA_FUZZ)
   endforeach()
 endif()
 
-# Fuzzing runs, through tools/fuzz.sh in a clang build of its own under this build directory
+# Fuzzing runs, through tools/dev/fuzz.sh in a clang build of its own under this build directory
 # (built on the first run; exit 77 = skipped when clang/libFuzzer is missing).
 #   fuzz_short: 20 s per target in the default suite, all four (80 s of fuzzing plus the first
 #               build of the fuzz tree). oiio joined once the comparison tool pre-checked EXR
 #               headers with OpenEXRCore (tests/fuzz/regressions/oiio/ were 13-50 s stalls).
 #   fuzz_long:  10 million executions per target, all four (label fuzz-long, not in `make check`).
 if(NOT PENUMBRA_FUZZ)
-  set(PN_FUZZ_SH ${PROJECT_SOURCE_DIR}/tools/fuzz.sh --build-dir ${PROJECT_BINARY_DIR}/fuzz-build)
+  set(PN_FUZZ_SH ${PROJECT_SOURCE_DIR}/tools/dev/fuzz.sh --build-dir ${PROJECT_BINARY_DIR}/fuzz-build)
   add_test(NAME fuzz_short COMMAND bash ${PN_FUZZ_SH} --seed 1 --targets "scene probes exr oiio" 20)
   set_tests_properties(fuzz_short PROPERTIES LABELS "fuzz" TIMEOUT 900 SKIP_RETURN_CODE 77)
   add_test(NAME fuzz_long COMMAND bash ${PN_FUZZ_SH} --runs 10000000 7200)

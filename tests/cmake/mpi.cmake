@@ -27,7 +27,7 @@ endif()
 # The scaling runs of docs/scaling.md (minutes; label mpi-scaling, left out of make check): fails
 # when a run fails or a distributed output differs from the single process's.
 if(TARGET penumbra-mpi)
-  add_test(NAME mpi_scaling COMMAND sh -c "bash ${PROJECT_SOURCE_DIR}/tools/measure/mpi_scaling.sh ${CMAKE_BINARY_DIR} soft_shadow reference > mpi_scaling.log 2>&1; cat mpi_scaling.log; ! grep -Eq 'DIFFERENT|failed' mpi_scaling.log && grep -q '4 ranks' mpi_scaling.log")
+  add_test(NAME mpi_scaling COMMAND sh -c "bash ${PROJECT_SOURCE_DIR}/tools/dev/measure/mpi_scaling.sh ${CMAKE_BINARY_DIR} soft_shadow reference > mpi_scaling.log 2>&1; cat mpi_scaling.log; ! grep -Eq 'DIFFERENT|failed' mpi_scaling.log && grep -q '4 ranks' mpi_scaling.log")
   set_tests_properties(mpi_scaling PROPERTIES LABELS "mpi-scaling" TIMEOUT 1800 RUN_SERIAL ON)
 endif()
 

@@ -1,7 +1,7 @@
 # The POV-Ray cross-check (tools/povray, docs/povray.md). Label povray: the exporter's unit test,
 # the command-line contracts, every canonical scene in every form POV-Ray can express (64x64,
-# a few seconds each, bands and configuration in scenes/NAME.FORM.bands.json) and planted
-# mistakes that the bands must catch. Label povray-full: the stated accuracy of the spotgrid
+# a few seconds each, bands and configuration in tools/povray/bands/NAME.FORM.bands.json) and
+# planted mistakes that the bands must catch. Label povray-full: the stated accuracy of the spotgrid
 # form (~1e-3 relative at N = 64 away from edges) at 128x128. A missing povray is a skip
 # (exit 77), never a pass.
 pn_unit_test(test_pov_export SOURCES ${PROJECT_SOURCE_DIR}/tests/povray/test_pov_export.c
@@ -29,7 +29,7 @@ endfunction()
 pn_pov_test(povray_cli cli)
 
 # Every scene and form with a bands file.
-file(GLOB PN_POV_BANDS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenes/*.bands.json)
+file(GLOB PN_POV_BANDS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/povray/bands/*.bands.json)
 foreach(b ${PN_POV_BANDS})
   get_filename_component(f ${b} NAME)
   string(REGEX MATCH "^([a-z_0-9]+)\\.([a-z-]+)\\.bands\\.json$" m ${f})

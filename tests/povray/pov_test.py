@@ -4,9 +4,9 @@
   pov_test.py case  --bin DIR --work DIR --scene S.json --form spotgrid|native|native-lambertian
                     [--plant ITEMS --expect-fail GATE[,GATE]]
       Runs the comparison of tools/povray/pov_pipeline.py with the bands and the configuration
-      (_test) stored in scenes/S.<form>.bands.json. Passes when penumbra compare passes; with
-      --plant (a deliberately wrong export) passes only when compare fails and at least the
-      listed gates fail: the bands catch that mistake.
+      (_test) stored in tools/povray/bands/S.<form>.bands.json. Passes when penumbra compare
+      passes; with --plant (a deliberately wrong export) passes only when compare fails and at
+      least the listed gates fail: the bands catch that mistake.
   pov_test.py claim --bin DIR --work DIR --res R --grid N --max-brightness B --max-median M S...
       The stated accuracy of the spotgrid form (~1e-3 relative at N = 64 away from edges), with
       one threshold for every scene (label povray-full).

@@ -2,7 +2,7 @@
  *
  * Known values: radical inverses worked by hand; the unscrambled Sobol sequence against the
  * points scipy.stats.qmc.Sobol computes (pn_sobol_expected.h, written at build time by
- * tools/gen_sobol from scipy's own generator, an independent implementation), and the first
+ * tools/dev/gen_sobol from scipy's own generator, an independent implementation), and the first
  * points of dimensions 0 and 1 typed in from the definition. Structure: Owen-scrambled Sobol
  * prefixes of 2^m points are (0,m,2)-nets; scrambled Halton prefixes of 2^a 3^b points hold one
  * point per 2^-a x 3^-b box; scrambles are nested (leading common digits preserved), uniform

@@ -9,7 +9,7 @@ usage: golden_check.py BINDIR SOURCE_DIR WORKDIR exact|mc|mc-power|files
             golden --exact). Required for the renderer sources that made the goldens (same
             digest). After a change of those sources, identical bits still pass; differing bits
             give exit 77 (ctest SKIP) naming both digests: the mc check covers that case, and
-            tools/update-goldens makes new goldens on purpose.
+            tools/dev/update-goldens makes new goldens on purpose.
   mc        each golden against a render with another seed (independent streams), two-sample
             gates (compare --mode mc). False-alarm rate: a family-wise 1 % over the goldens x 3
             gates (Sidak); the seeds are fixed, so the outcome is deterministic for a build.
@@ -73,7 +73,7 @@ def main(argv):
         if differ and made != now:
             print("SKIP: %d golden(s) not bit-exact, and the renderer sources changed since they were made "
                   "(digest %s, now %s): bit-exactness is not expected; the mc check applies. If the change "
-                  "of numbers is intended, run tools/update-goldens BUILD and commit tests/golden/."
+                  "of numbers is intended, run tools/dev/update-goldens BUILD and commit tests/golden/."
                   % (len(differ), made, now))
             return SKIP
         bad += ["not bit-exact for the same renderer sources and seed: " + d for d in differ]

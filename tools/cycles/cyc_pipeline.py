@@ -31,10 +31,10 @@ def have_blender():
 def missing_blender(what):
     """A missing Blender: a skip (exit 77) locally, a failure in CI (CI=true)."""
     if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-        print("FAIL: %s needs Blender (Debian package blender; tools/setup-deps.sh installs it), "
+        print("FAIL: %s needs Blender (Debian package blender; tools/dev/setup-deps.sh installs it), "
               "and CI=true: a missing peer is a failure, not a skip" % what)
         return 1
-    print("SKIP: %s needs Blender (Debian package blender; tools/setup-deps.sh installs it)" % what)
+    print("SKIP: %s needs Blender (Debian package blender; tools/dev/setup-deps.sh installs it)" % what)
     return SKIP
 
 

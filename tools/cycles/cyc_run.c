@@ -180,7 +180,7 @@ static int run_blender(const run_args *a, run_info *ri, pn_error *err) {
             free(log);
             return pn_error_set(err, PN_EXIT_RUNTIME,
                                 "cannot run Blender '%s': not found (install the Debian package blender, as "
-                                "tools/setup-deps.sh does, or give --blender PATH)",
+                                "tools/dev/setup-deps.sh does, or give --blender PATH)",
                                 a->blender);
         }
         char why[400];

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""calibrate_bands.py - writes scenes/NAME.<form>.bands.json for the POV-Ray cross-check.
+"""calibrate_bands.py - writes tools/povray/bands/NAME.<form>.bands.json for the POV-Ray cross-check.
 
     tools/povray/calibrate_bands.py --bin build/bin [--work DIR] [--only NAME ...] [--dry-run]
 

@@ -130,8 +130,19 @@ def failed_gates(report):
     return sorted(g["name"] for g in report["gates"] if not g["passed"])
 
 
+# The calibrated bands of the canonical scenes: tools/povray/bands/NAME.FORM.bands.json.
+BANDS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "bands")
+SCENES_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                          "scenes")
+
+
 def bands_path(scene_path, form):
-    return os.path.splitext(scene_path)[0] + "." + form + ".bands.json"
+    """The bands file of a scene and form: in BANDS_DIR for a canonical scene (scenes/NAME.json),
+    else next to the scene (NAME.FORM.bands.json)."""
+    stem = os.path.splitext(scene_path)[0]
+    if os.path.realpath(os.path.dirname(os.path.abspath(scene_path))) == os.path.realpath(SCENES_DIR):
+        return os.path.join(BANDS_DIR, os.path.basename(stem) + "." + form + ".bands.json")
+    return stem + "." + form + ".bands.json"
 
 
 def test_config(bands_file):

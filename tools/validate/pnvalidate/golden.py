@@ -1,5 +1,5 @@
 """golden.py - the golden references in tests/golden/: what they are, how they are made
-(tools/update-goldens) and how a build is checked against them (tests/validate/golden_check.py).
+(tools/dev/update-goldens) and how a build is checked against them (tests/validate/golden_check.py).
 
 A golden is a small stored render (float32 EXR with its variance layer, < 100 KiB). Two checks:
   exact  the same command with the same seed on the same renderer sources gives the same bits
@@ -44,7 +44,7 @@ def renderer_digest(source_dir):
     flags and the Sobol table generator."""
     files = sorted(glob.glob(os.path.join(source_dir, "src", "*.[ch]")))
     files += [os.path.join(source_dir, p) for p in
-              ("CMakeLists.txt", "src/CMakeLists.txt", "tools/gen_sobol/gen_sobol.py")]
+              ("CMakeLists.txt", "src/CMakeLists.txt", "tools/dev/gen_sobol/gen_sobol.py")]
     h = hashlib.sha256()
     for f in files:
         if os.path.exists(f):

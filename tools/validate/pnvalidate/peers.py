@@ -46,7 +46,7 @@ def cycles_unavailable(runner):
         if not runner.has(exe):
             return "%s is not built" % exe
     if not shutil.which(os.environ.get("PENUMBRA_BLENDER") or "blender"):
-        return "Blender is not installed (Debian package blender; tools/setup-deps.sh)"
+        return "Blender is not installed (Debian package blender; tools/dev/setup-deps.sh)"
     return None
 
 

@@ -1,7 +1,7 @@
 """povcheck.py - the POV-Ray cross-check of a scene, through the POV-Ray work's own steps
 (tools/povray/pov_pipeline.py: export, POV-Ray run, shadow mask) and penumbra compare --mode pov
-with the per-scene bands stored next to the scene (scenes/NAME.FORM.bands.json, whose `_test`
-block names the configuration they were calibrated for). Skipped, with the reason, when POV-Ray,
+with the per-scene bands of the POV-Ray work (tools/povray/bands/NAME.FORM.bands.json, whose
+`_test` block names the configuration they were calibrated for). Skipped, with the reason, when POV-Ray,
 penumbra-pov, the pipeline module or a scene's bands are missing.
 """
 import importlib

@@ -16,7 +16,7 @@
  * digits are independent uniform digits, generated in one step as a uniform fraction (the same
  * distribution as the full scramble, one hash instead of ~30 permutations).
  *
- * Sobol (Sobol 1967) with the Joe-Kuo direction numbers generated at build time (tools/gen_sobol),
+ * Sobol (Sobol 1967) with the Joe-Kuo direction numbers generated at build time (tools/dev/gen_sobol),
  * Gray-code order (Antonov & Saleev 1979; the order of scipy.stats.qmc.Sobol and of Joe-Kuo's
  * reference code: dim 0 runs 0, 1/2, 3/4, 1/4, 3/8, ...). Indices are taken modulo 2^32.
  * Owen scrambling by a hash-based nested uniform scramble (Laine & Karras 2011 "Stratified
@@ -44,7 +44,7 @@
 
 /* Number of primes (so Halton dimensions) available: dim in [0, PN_HALTON_MAX_DIMS). */
 #define PN_HALTON_MAX_DIMS 128
-/* Sobol dimensions compiled in (set by tools/gen_sobol, default 1024). */
+/* Sobol dimensions compiled in (set by tools/dev/gen_sobol, default 1024). */
 int pn_sobol_dims(void);
 
 /* The dim-th prime: 2, 3, 5, ... */

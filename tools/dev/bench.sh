@@ -2,7 +2,7 @@
 # `make bench`: shadow-ray throughput of `penumbra render` on the two canonical benchmark scenes
 # (soft_shadow.json; bench_heavy.json, a 99,840-triangle occluder), 512x512, 1 eye ray at the pixel
 # centre, 64 area-sampled shadow rays, 1 and 2 threads, median of 5, each beside the Embree 3
-# packet baseline (tools/bench/embree_baseline.c: the same estimator in float on rtcOccluded16)
+# packet baseline (tools/dev/bench/embree_baseline.c: the same estimator in float on rtcOccluded16)
 # run interleaved with it, so both see the same load. The heavy scene is measured with each
 # visibility back-end (auto = Embree there; our BVH) so they are compared side by side.
 # Columns: M samples/s wall; M samples per CPU-second (meaningful when other jobs share the cores:

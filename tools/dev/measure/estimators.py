@@ -10,7 +10,7 @@ runs. Prints a markdown table with each estimator's efficiency relative to area 
 time), the machine's load average and the git commit.
 
 Run with /usr/bin/python3 (only the standard library is needed):
-    tools/measure/estimators.py --bin build/bin/penumbra [--resolution 96x96] [--rays 64]
+    tools/dev/measure/estimators.py --bin build/bin/penumbra [--resolution 96x96] [--rays 64]
 """
 import argparse
 import json

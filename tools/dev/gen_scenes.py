@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """Generates the canonical scenes in scenes/*.json (format: docs/scene-format.md).
 
-    tools/gen_scenes.py            rewrite every scene
-    tools/gen_scenes.py --check    exit 1 if a checked-in scene differs from what this script makes
-    tools/gen_scenes.py --out DIR  write into DIR instead of scenes/
+    tools/dev/gen_scenes.py            rewrite every scene
+    tools/dev/gen_scenes.py --check    exit 1 if a checked-in scene differs from what this script makes
+    tools/dev/gen_scenes.py --out DIR  write into DIR instead of scenes/
 
 The scenes are checked in; this script is how they were made, so that a change to one (or a
 finer mesh) is a reviewed edit here, not a hand edit of thousands of numbers. Only the Python
@@ -16,7 +16,7 @@ import os
 import sys
 
 FORMAT = "penumbra-scene/1"
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 # ---- small vector helpers -------------------------------------------------------------------
 
@@ -501,7 +501,7 @@ def main():
             except OSError:
                 same = False
             if not same:
-                print("%s: differs from tools/gen_scenes.py output (regenerate it)" % path)
+                print("%s: differs from tools/dev/gen_scenes.py output (regenerate it)" % path)
                 bad += 1
         else:
             os.makedirs(args.out, exist_ok=True)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# tools/sanitize.sh - the sanitizer suite (docs/hardening.md).
+# tools/dev/sanitize.sh - the sanitizer suite (docs/hardening.md).
 #
-#   tools/sanitize.sh [--build-dir DIR] [--plain-dir DIR] [--jobs N] [--no-valgrind] [--no-tests]
+#   tools/dev/sanitize.sh [--build-dir DIR] [--plain-dir DIR] [--jobs N] [--no-valgrind] [--no-tests]
 #                     [--require-valgrind]
 #
 # 1. Configures DIR (default build-asan/) with -DPENUMBRA_SANITIZE=ON (AddressSanitizer +
@@ -17,7 +17,7 @@
 # Prints the time of each step. Exit 0 = clean, 1 = a test failed or valgrind reported an
 # error, 2 = bad usage or a failed build.
 set -uo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 ASAN_DIR=$ROOT/build-asan
 PLAIN_DIR=$ROOT/build
 JOBS=2

@@ -2,12 +2,12 @@
 # mpi_scaling.sh - wall time and efficiency of `mpirun -n N penumbra render|reference` against the
 # threaded single process on the same CPUs (threads x ranks = 2 on this 2-core machine; 3 and 4
 # ranks run one thread each, oversubscribed), and the outputs' byte identity (docs/scaling.md).
-# Usage: tools/measure/mpi_scaling.sh BUILD_DIR [CASE...]   CASE: soft_shadow bench_heavy reference
+# Usage: tools/dev/measure/mpi_scaling.sh BUILD_DIR [CASE...]   CASE: soft_shadow bench_heavy reference
 #        startup schedule validate (default: all but validate). One run per figure; the load
 #        average beside each.
 set -u
 BIN=$(cd "$1" && pwd)/bin
-SRC=$(cd "$(dirname "$0")/../.." && pwd)
+SRC=$(cd "$(dirname "$0")/../../.." && pwd)
 shift
 CASES=${*:-soft_shadow bench_heavy reference startup schedule}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

@@ -20,7 +20,7 @@ class figure is the same relMSE, mean (x - r)^2 / (r^2 + 0.01) over the class's 
 channels (docs/compare.md), computed here from the EXRs (numpy and OpenImageIO: run with
 /usr/bin/python3).
 
-    tools/measure/pattern_rmse.py --bin build/bin/penumbra scenes/two_lights.json [--split]
+    tools/dev/measure/pattern_rmse.py --bin build/bin/penumbra scenes/two_lights.json [--split]
 """
 import argparse
 import copy

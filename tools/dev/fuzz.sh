@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# tools/fuzz.sh - build the libFuzzer targets with clang (ASan + UBSan) and run each of them.
+# tools/dev/fuzz.sh - build the libFuzzer targets with clang (ASan + UBSan) and run each of them.
 #
-#   tools/fuzz.sh [--build-dir DIR] [--runs N] [--seed S] [--targets "scene probes exr oiio"] SECONDS
+#   tools/dev/fuzz.sh [--build-dir DIR] [--runs N] [--seed S] [--targets "scene probes exr oiio"] SECONDS
 #
 # Each target runs for SECONDS (or until N executions with --runs, whichever comes first) on a
 # corpus kept in DIR/corpus/<target> (it grows across runs), seeded by tests/fuzz/make_corpus.py;
@@ -15,7 +15,7 @@
 # Prints one line per target: executions, seconds, executions/s, corpus size, crashes.
 # Exit: 0 no crash, 1 a crash, 2 bad usage or a failed build, 77 clang/libFuzzer unavailable.
 set -uo pipefail
-ROOT=$(cd "$(dirname "$0")/.." && pwd)
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BUILD=$ROOT/build-fuzz
 RUNS=0
 SEED=0

@@ -1,4 +1,4 @@
-# The Embree 3 packet baseline of `make bench` (tools/bench.sh): built only when Embree is found.
+# The Embree 3 packet baseline of `make bench` (tools/dev/bench.sh): built only when Embree is found.
 if(embree_FOUND)
   add_executable(penumbra-embree-baseline embree_baseline.c)
   target_link_libraries(penumbra-embree-baseline PRIVATE penumbra_core embree Threads::Threads m)
