@@ -1,4 +1,5 @@
-/* stats.c - see stats.h. */
+/* stats.c - Welford accumulators and the statistical tests and quantiles the gates rest on (see
+ * stats.h). */
 #include "penumbra/util/stats.h"
 
 #include <float.h>

@@ -1,4 +1,4 @@
-/* threads.c - see threads.h. */
+/* threads.c - worker threads started on CPUs of their own, ahead of their work (see threads.h). */
 #define _GNU_SOURCE
 #include "penumbra/util/threads.h"
 

@@ -1,4 +1,5 @@
-/* chi2.c - see chi2.h for what the test decides and why. */
+/* chi2.c - Pearson chi-square goodness-of-fit test of a 2D warp against its pdf (see chi2.h for
+ * what the test decides and why). */
 #include "chi2.h"
 
 #include <math.h>

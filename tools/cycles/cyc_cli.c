@@ -1,4 +1,4 @@
-/* cyc_cli.c - see cyc_cli.h. */
+/* cyc_cli.c - the option parser penumbra-export-cycles and penumbra-cycles share (see cyc_cli.h). */
 #include "cyc_cli.h"
 
 #include <stdint.h>

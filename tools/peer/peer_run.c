@@ -1,4 +1,5 @@
-/* peer_run.c - see peer_run.h. */
+/* peer_run.c - runs a peer renderer as a child process in a fresh work directory, timed and logged
+ * (see peer_run.h). */
 #define _GNU_SOURCE
 #include "peer_run.h"
 

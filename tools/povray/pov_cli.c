@@ -1,4 +1,4 @@
-/* pov_cli.c - see pov_cli.h. */
+/* pov_cli.c - the command-line pieces shared by the POV-Ray tools (see pov_cli.h). */
 #include "pov_cli.h"
 
 #include <stdio.h>
