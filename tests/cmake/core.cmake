@@ -1,4 +1,5 @@
-# Geometry, integrator, threads and render loop (src/camera, intersect, bvh, world, integrator, threads, render).
+# Geometry, integrator, threads and render loop (src/geometry: camera, intersect, bvh, world;
+# src/integrators/integrator.c, src/util/threads.c, src/render/render.c).
 pn_unit_test(test_geometry SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_geometry.c TIMEOUT 60)
 pn_unit_test(test_render SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_render.c TIMEOUT 120)
 pn_unit_test(test_threads SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_threads.c TIMEOUT 30)

@@ -1,4 +1,4 @@
-# The scene loader, the probe reader and the canonical scenes (src/scene*.c, src/scene/probes.c,
+# The scene loader, the probe reader and the canonical scenes (src/scene: scene.c, scene_json.c, probes.c;
 # scenes/, tools/dev/gen_scenes.py).
 pn_unit_test(test_scene SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_scene.c TIMEOUT 60)
 pn_unit_test(test_scene_errors SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_scene_errors.c

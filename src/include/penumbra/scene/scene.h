@@ -1,4 +1,4 @@
-/* scene.h - the scene data model and its loader (format: ../shared/design/scene-format.md).
+/* scene.h - the scene data model and its loader (format: docs/scene-format.md).
  *
  * The loader is strict: unknown keys, wrong types, NaN/Inf, negative radii, degenerate shapes
  * and dangling material names are errors naming the file, line:column where jansson gives one,
