@@ -1,7 +1,7 @@
 /* test_gates.c - unit tests of the comparison statistics on small synthetic arrays.
  *
  * Expected values are either computed by hand in the comments (from the formulas in
- * shared/design/validation.md, not from the code) or taken from scipy 1.10 (scipy.stats.t,
+ * docs/compare.md, not from the code) or taken from scipy 1.10 (scipy.stats.t,
  * norm), printed with repr() and pasted here. The core's normal / chi-square / Sidak
  * functions have their own test (tests/unit/test_stats.c). */
 #include <setjmp.h>

@@ -340,7 +340,7 @@ static int pixel_scores(const pn_cmp_images *im, const pn_stat_opts *o, const bl
                 double d = (double)im->test[idx] - im->ref[idx], v = pixel_var(im, o, idx);
                 /* Floor at the block's mean variance: a pixel whose samples all agree (all
                  * shadow rays blocked, say) has s^2 = 0 without being exact, and a skewed
-                 * integrand's s^2 is small exactly when its mean is low (validation.md).
+                 * integrand's s^2 is small exactly when its mean is low (docs/compare.md).
                  * The floor only lowers |z|, so it cannot raise the false-alarm rate. */
                 if (o->pixel_pool) {
                     double pooled = b->vpix[bc] / (double)b->n[bi];

@@ -4,7 +4,7 @@
  * module interleaved float32 planes (nchan values per pixel, row-major), so every statistic
  * is unit-testable on synthetic arrays and fuzzable without file I/O.
  *
- * Statistical gates (see shared/design/validation.md for why these and not per-pixel tests):
+ * Statistical gates (see docs/compare.md for why these and not per-pixel tests):
  *   global      z_g = sum(x - r) / sqrt(sum V), per channel, Sidak over channels;
  *   block_max   max over blocks and channels of |z_b|, Sidak over the blocks tested;
  *   block_chi2  sum z_b^2 over blocks against chi^2 with #blocks dof, per channel;

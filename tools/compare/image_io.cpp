@@ -28,13 +28,13 @@ namespace pn {
 namespace {
 
 // Refuses images whose float copy would not fit comfortably in memory (16 Gi values would
-// be 64 GiB); the hardening issue may lower this to a --max-memory budget.
+// be 64 GiB).
 constexpr long long kMaxValues = 1LL << 31;
 constexpr int kMaxSide = 16384;             // PN_MAX_FILM_DIM
 // The fuzz targets build this file with a lower pixel limit (PN_MAX_READ_PIXELS,
 // tests/cmake/fuzz.cmake): a few hundred bytes of TIFF can declare, and decode to, tens of
 // Mpixel (strips sharing one deflated strip), ~0.5 s a Mpixel under ASan, and the fuzzer
-// then spends its time there (session 6: ~100 inputs/s).
+// then spends its time there (measured: ~100 inputs/s).
 #ifndef PN_MAX_READ_PIXELS
 #define PN_MAX_READ_PIXELS (1LL << 26) // PN_MAX_FILM_PIXELS
 #endif
@@ -474,8 +474,8 @@ Raw read_raw(const std::string &path, bool colour_rule = false)
         // OpenImageIO 2.4's TIFF reader frees a pointer it does not own (an address inside or
         // past the caller's pixel buffer) when it reads a MinIsWhite TIFF of 3 channels: ASan's
         // "attempting free on address which was not malloc()-ed", silent heap corruption in a
-        // Release build (fuzz_oiio, session 5; tests/fuzz/regressions/oiio/tiff_miniswhite_3x512.tif,
-        // likely the writer behind the allocator check of sessions 4-5). MinIsWhite is a
+        // Release build (found by fuzz_oiio; tests/fuzz/regressions/oiio/tiff_miniswhite_3x512.tif,
+        // likely the writer behind an earlier allocator check, docs/hardening.md). MinIsWhite is a
         // grey-scale convention no render uses, so such a file is refused before its pixels.
         if (raw.format == "tiff" && spec.get_int_attribute("tiff:PhotometricInterpretation", -1) == 0)
             fail(path + ": a MinIsWhite TIFF (PhotometricInterpretation 0) is not read: OpenImageIO 2.4 frees "
