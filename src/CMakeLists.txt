@@ -19,7 +19,8 @@ if(embree_FOUND)
 else()
   list(REMOVE_ITEM PN_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/geometry/visibility_embree.c)
 endif()
-set(PN_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli.c ${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_render.c
+set(PN_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli.c ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_memory.c
+                   ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_exec.c ${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_render.c
                    ${CMAKE_CURRENT_SOURCE_DIR}/cli/cmd_test_defects.c)
 
 # The internal headers, for white-box unit tests only (tests/cmake/*.cmake say which).

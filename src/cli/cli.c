@@ -1,8 +1,9 @@
+/* cli.c - strict option values of every subcommand: whole-token numbers in range, resolutions,
+ * memory sizes, and the check that no long option is abbreviated (see cli.h). */
 #define _GNU_SOURCE
 #include "penumbra/cli/cli.h"
 
 #include <ctype.h>
-
 #include <errno.h>
 #include <getopt.h>
 #include <limits.h>
@@ -121,92 +122,4 @@ int pn_cli_size(const char *opt, const char *text, uint64_t *bytes, pn_error *er
         return pn_error_set(err, PN_EXIT_BAD_INPUT, "%s: must be between 1M and 1024P, got '%s'", opt, text);
     *bytes = (uint64_t)b;
     return 0;
-}
-
-/* The memory this process may use: physical memory, or the cgroup v2 limit when smaller. */
-static uint64_t usable_memory(void) {
-    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
-    uint64_t phys = pages > 0 && page > 0 ? (uint64_t)pages * (uint64_t)page : (uint64_t)4 << 30;
-    FILE *f = fopen("/sys/fs/cgroup/memory.max", "r");
-    if (f) {
-        unsigned long long lim;
-        if (fscanf(f, "%llu", &lim) == 1 && lim > 0 && lim < phys) phys = lim; /* "max" = none */
-        fclose(f);
-    }
-    return phys;
-}
-
-uint64_t pn_cli_default_max_memory(void) { return usable_memory() / 2; }
-
-const char *pn_cli_format_bytes(uint64_t bytes, char buf[32]) {
-    static const char *units[] = {"KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
-    if (bytes < 1024) {
-        snprintf(buf, 32, "%llu B", (unsigned long long)bytes);
-        return buf;
-    }
-    double v = (double)bytes / 1024.0;
-    int u = 0;
-    while (v >= 1024.0 && u < 5) v /= 1024.0, ++u;
-    snprintf(buf, 32, "%.1f %s", v, units[u]);
-    return buf;
-}
-
-int pn_mem_check(const pn_mem_estimate *m, uint64_t limit, int given, pn_error *err) {
-    if (limit == 0 || m->total <= limit) return 0;
-    char parts[512] = "", a[32], b[32], c[32];
-    for (int i = 0; i < m->n; ++i) {
-        size_t k = strlen(parts);
-        snprintf(parts + k, sizeof parts - k, "%s%s %s", i ? ", " : "", m->name[i], pn_cli_format_bytes(m->bytes[i], a));
-    }
-    if (given)
-        return pn_error_set(err, PN_EXIT_BAD_INPUT, "needs about %s (%s), more than --max-memory %s",
-                            pn_cli_format_bytes(m->total, a), parts, pn_cli_format_bytes(limit, b));
-    return pn_error_set(err, PN_EXIT_BAD_INPUT,
-                        "needs about %s (%s), more than the default --max-memory %s (half of %s): give a larger "
-                        "--max-memory to run it anyway",
-                        pn_cli_format_bytes(m->total, a), parts, pn_cli_format_bytes(limit, b),
-                        pn_cli_format_bytes(usable_memory(), c));
-}
-
-char *pn_cli_replace_ext(const char *path, const char *new_ext) {
-    const char *slash = strrchr(path, '/');
-    const char *base = slash ? slash + 1 : path;
-    const char *dot = strrchr(base, '.');
-    size_t stem = dot && dot != base ? (size_t)(dot - path) : strlen(path);
-    char *out = malloc(stem + strlen(new_ext) + 1);
-    if (!out) return NULL;
-    memcpy(out, path, stem);
-    strcpy(out + stem, new_ext);
-    return out;
-}
-
-int pn_cli_exec_sibling(const char *name, int argc, char **argv, pn_error *err) {
-    char self[PATH_MAX];
-    ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
-    if (n <= 0) return pn_error_set(err, PN_EXIT_RUNTIME, "cannot find my own executable: %s", strerror(errno));
-    self[n] = '\0';
-    char *slash = strrchr(self, '/');
-    if (!slash) return pn_error_set(err, PN_EXIT_RUNTIME, "cannot find my own directory");
-    slash[1] = '\0';
-    char path[PATH_MAX + 64];
-    snprintf(path, sizeof path, "%s%s", self, name);
-    if (access(path, X_OK) != 0)
-        return pn_error_set(err, PN_EXIT_RUNTIME, "%s: not built (expected next to penumbra at %s)", name, path);
-    char **args = calloc((size_t)argc + 1, sizeof *args);
-    if (!args) return pn_error_set(err, PN_EXIT_RUNTIME, "out of memory");
-    args[0] = path;
-    for (int i = 1; i < argc; ++i) args[i] = argv[i];
-    execv(path, args);
-    free(args);
-    return pn_error_set(err, PN_EXIT_RUNTIME, "%s: cannot run: %s", path, strerror(errno));
-}
-
-int pn_cli_default_threads(void) {
-    cpu_set_t set;
-    if (sched_getaffinity(0, sizeof set, &set) == 0) {
-        int n = CPU_COUNT(&set);
-        if (n > 0) return n;
-    }
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n > 0 ? (int)n : 1;
 }
