@@ -12,11 +12,12 @@ it must end with and a regular expression its error message must match. A case p
   - the command left nothing behind in the case's scratch directory: no output, no temp file
     (except paths the case lists in `leaves`).
 A case with `requires = "penumbra-reference"` (or another binary) is skipped when that binary
-is not built. A case with `known_bug` is expected to fail that way (xfail; it is counted and
+is not built (or PN_TEST_MISSING names it), and then the whole run is a skip (exit 77, which
+ctest reports as Skipped, not Passed) or, with CI=true, a failure (tests/support/pn_skip.py). A case with `known_bug` is expected to fail that way (xfail; it is counted and
 listed, not failed); if it passes, the run says so, so the mark can be removed.
 
 Prints one line per failure and `N passed, M failed` (plus xfail/skipped counts); exit 0 when
-nothing failed. --write-doc runs the cases and rewrites the table between the markers
+nothing failed and nothing was skipped. --write-doc runs the cases and rewrites the table between the markers
 <!-- badinput:begin --> and <!-- badinput:end --> of the given markdown file with the class,
 command, the message actually printed and the exit status. The default run checks that the
 document lists exactly the table's classes (so the two cannot drift apart).
@@ -36,6 +37,8 @@ import time
 import tomllib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "support"))
+import pn_skip  # noqa: E402
 BEGIN, END = "<!-- badinput:begin -->", "<!-- badinput:end -->"
 
 
@@ -114,7 +117,8 @@ def make_file(path, spec, src):
 
 def run_case(case, args, work):
     """Returns (verdict, detail, observed_message, status): verdict is pass, fail or skip."""
-    if case.requires and not os.access(os.path.join(args.bin, case.requires), os.X_OK):
+    if case.requires and (not os.access(os.path.join(args.bin, case.requires), os.X_OK)
+                          or pn_skip.hidden(case.requires)):
         return "skip", "%s not built" % case.requires, "", None
     tmp = tempfile.mkdtemp(prefix="case-", dir=work)
     env = {"T": tmp, "SRC": args.src, "BIN": args.bin,
@@ -247,7 +251,12 @@ def main():
     print("%d passed, %d failed (%d known bugs, %d skipped%s)" % (
         counts["pass"] + counts["xpass"], counts["fail"], counts["xfail"], counts["skip"],
         ", %d known bugs now pass" % counts["xpass"] if counts["xpass"] else ""))
-    return 1 if counts["fail"] else 0
+    if counts["fail"]:
+        return 1
+    if counts["skip"]:
+        lacking = sorted({c.requires for c, r in zip(cases, results) if r[0] == "skip"})
+        return pn_skip.missing("badinput", "%s (%d cases not run)" % (", ".join(lacking), counts["skip"]))
+    return 0
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ BIN=$1
 SRC=$2
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
+SKIP_SH=$(dirname "$0")/../support/pn_skip.sh
+no_compare=false
 pass=0 fail=0
 ok() { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*"; }
@@ -26,7 +28,7 @@ S=$SRC/scenes/soft_shadow.json
 # Outputs: EXR, JSON metadata next to it, PNG.
 expect 0 "" -- "$BIN" render "$S" -o "$T/a.exr" --png "$T/a.png" --quiet --resolution 32x24 --spp 2 --shadow-rays 4
 for f in a.exr a.json a.png; do [ -s "$T/$f" ] && ok || bad "missing output $f"; done
-/usr/bin/python3 - "$T/a.json" <<'PY' && ok || bad "metadata keys"
+/usr/bin/python3 - "$T/a.json" "$S" "$T" <<'PY' && ok || bad "metadata keys"
 import json, sys
 m = json.load(open(sys.argv[1]))
 need = ["scene_hash", "command", "options", "threads", "wall_seconds", "cpu_seconds", "eye_rays",
@@ -37,7 +39,10 @@ o = m["options"]
 assert o["spp"] == 2 and o["shadow_rays"] == 4 and o["width"] == 32 and o["height"] == 24, o
 assert m["eye_rays"] == 32 * 24 * 2, m["eye_rays"]
 assert m["shadow_rays"] <= 32 * 24 * 2 * 4
-assert m["command"].startswith("penumbra render " + sys.argv[1].replace("a.json", "")[:0]), m["command"]
+# The command line as given, in order (argv[0] recorded as "penumbra").
+want = "penumbra render %s -o %s/a.exr --png %s/a.png --quiet --resolution 32x24 --spp 2 --shadow-rays 4" % (
+    sys.argv[2], sys.argv[3], sys.argv[3])
+assert m["command"] == want, (m["command"], want)
 PY
 grep -q 'render .*soft_shadow.json -o' "$T/a.json" && ok || bad "command line not recorded in order"
 # --json elsewhere.
@@ -222,10 +227,12 @@ assert done.sum() == m["pixels_done"], (done.sum(), m["pixels_done"])
 assert (rgb[~done] == 0).all() and np.isposinf(var[~done]).all()
 assert np.isfinite(rgb).all()
 PY
-    if [ -x "$(dirname "$BIN")/penumbra-compare" ]; then
+    if [ -x "$(dirname "$BIN")/penumbra-compare" ] && ! sh "$SKIP_SH" --hidden penumbra-compare; then
       "$BIN" compare "$T/$n.exr" "$T/$n.exr" >/dev/null 2>"$T/cmp.err"; rc=$?
       [ "$rc" -eq 2 ] && grep -q "a partial render (penumbra:partial = " "$T/cmp.err" && ok ||
         bad "compare accepted a partial render: exit $rc, $(cat "$T/cmp.err")"
+    else
+      no_compare=true
     fi
   else
     bad "SIG$sig partial test: the render did not start"; wait "$rpid"
@@ -254,4 +261,7 @@ done
 $dbl_done || bad "second-signal test: the render ended before its second signal in 3 attempts: $(cat "$T/dbl.err")"
 
 echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+[ "$fail" -eq 0 ] || exit 1
+# Without penumbra-compare its check did not run: a skip (exit 77), or a failure with CI=true.
+$no_compare && exec sh "$SKIP_SH" cli_render "penumbra-compare (not built next to $BIN)"
+exit 0

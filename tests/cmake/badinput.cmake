@@ -6,5 +6,8 @@ if(PN_BADINPUT_PYTHON)
   add_test(NAME badinput
            COMMAND ${PN_BADINPUT_PYTHON} ${PROJECT_SOURCE_DIR}/tests/badinput/run_badinput.py
                    --bin ${CMAKE_BINARY_DIR}/bin --src ${PROJECT_SOURCE_DIR})
-  set_tests_properties(badinput PROPERTIES LABELS "cli;badinput" TIMEOUT 600)
+  # A case whose `requires` binary is not built makes the run a skip (77), or a failure with CI=true.
+  set_tests_properties(badinput PROPERTIES LABELS "cli;badinput" TIMEOUT 600 SKIP_RETURN_CODE 77)
+else()
+  pn_missing_dependency_test(badinput "python3 (/usr/bin/python3)" LABELS "cli;badinput")
 endif()

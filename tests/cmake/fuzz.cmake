@@ -73,6 +73,9 @@ if(oiio IN_LIST PN_FUZZ_TARGETS)
                    ${PROJECT_BINARY_DIR}/read-agreement)
   set_tests_properties(compare_read_agreement PROPERTIES LABELS "unit;compare" TIMEOUT 120
                        SKIP_RETURN_CODE 77)
+else()
+  pn_missing_dependency_test(fuzz_regressions_oiio "OpenImageIO (libopenimageio-dev)" LABELS "unit;fuzz-replay")
+  pn_missing_dependency_test(compare_read_agreement "OpenImageIO (libopenimageio-dev)" LABELS "unit;compare")
 endif()
 
 if(PENUMBRA_FUZZ)
@@ -87,15 +90,18 @@ if(PENUMBRA_FUZZ)
 endif()
 
 # Fuzzing runs, through tools/fuzz.sh in a clang build of its own under this build directory
-# (built on the first run; exit 77 = skipped when clang/libFuzzer is missing).
+# (built on the first run; exit 77 = skipped when clang/libFuzzer is missing, a failure with CI=true).
 #   fuzz_short: 20 s per target in the default suite, all four (80 s of fuzzing plus the first
 #               build of the fuzz tree). oiio joined once the comparison tool pre-checked EXR
 #               headers with OpenEXRCore (tests/fuzz/regressions/oiio/ were 13-50 s stalls).
 #   fuzz_long:  10 million executions per target, all four (label fuzz-long, not in `make check`).
 if(NOT PENUMBRA_FUZZ)
   set(PN_FUZZ_SH ${PROJECT_SOURCE_DIR}/tools/fuzz.sh --build-dir ${PROJECT_BINARY_DIR}/fuzz-build)
-  add_test(NAME fuzz_short COMMAND bash ${PN_FUZZ_SH} --seed 1 --targets "scene probes exr oiio" 20)
+  set(PN_FUZZ_WRAP sh ${PN_SKIP_SH} --wrap)
+  set(PN_FUZZ_NEEDS "clang with libFuzzer (clang libclang-rt-14-dev)" --)
+  add_test(NAME fuzz_short COMMAND ${PN_FUZZ_WRAP} fuzz_short ${PN_FUZZ_NEEDS}
+           bash ${PN_FUZZ_SH} --seed 1 --targets "scene probes exr oiio" 20)
   set_tests_properties(fuzz_short PROPERTIES LABELS "fuzz" TIMEOUT 900 SKIP_RETURN_CODE 77)
-  add_test(NAME fuzz_long COMMAND bash ${PN_FUZZ_SH} --runs 10000000 7200)
+  add_test(NAME fuzz_long COMMAND ${PN_FUZZ_WRAP} fuzz_long ${PN_FUZZ_NEEDS} bash ${PN_FUZZ_SH} --runs 10000000 7200)
   set_tests_properties(fuzz_long PROPERTIES LABELS "fuzz-long" TIMEOUT 36000 SKIP_RETURN_CODE 77)
 endif()

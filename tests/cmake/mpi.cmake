@@ -1,4 +1,6 @@
-# Distributed runs over Open MPI (src/mpi/): only when penumbra-mpi is built.
+# Distributed runs over Open MPI (src/mpi/): run when penumbra-mpi is built, else registered as
+# skips (failures with CI=true) naming the missing package.
+set(PN_MPI_NEEDS "MPI (openmpi-bin libopenmpi-dev: no penumbra-mpi)")
 execute_process(COMMAND /usr/bin/python3 -c "import mpi4py" RESULT_VARIABLE PN_MPI4PY_RC OUTPUT_QUIET ERROR_QUIET)
 if(PN_MPI4PY_RC EQUAL 0)
   set(PN_HAVE_MPI4PY ON)
@@ -15,6 +17,9 @@ if(TARGET penumbra-mpi)
   set_tests_properties(mpi_identity mpi_faults PROPERTIES LABELS "mpi" TIMEOUT 300)
   # mpi_faults runs 3 ranks on the 2 cores: not beside the other MPI test.
   set_tests_properties(mpi_faults PROPERTIES RUN_SERIAL ON)
+else()
+  pn_missing_dependency_test(mpi_identity "${PN_MPI_NEEDS}" LABELS "mpi")
+  pn_missing_dependency_test(mpi_faults "${PN_MPI_NEEDS}" LABELS "mpi")
 endif()
 
 # penumbra validate under mpirun (tools/validate/pnvalidate/distribute.py, python3-mpi4py).
@@ -22,6 +27,10 @@ if(TARGET penumbra-mpi AND PN_HAVE_MPI4PY)
   add_test(NAME mpi_validate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_mpi_validate.sh
            $<TARGET_FILE_DIR:penumbra> ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(mpi_validate PROPERTIES LABELS "mpi;validate" TIMEOUT 300 RUN_SERIAL ON)
+elseif(NOT TARGET penumbra-mpi)
+  pn_missing_dependency_test(mpi_validate "${PN_MPI_NEEDS}" LABELS "mpi;validate")
+else()
+  pn_missing_dependency_test(mpi_validate "python3-mpi4py (import mpi4py failed)" LABELS "mpi;validate")
 endif()
 
 # The scaling runs of docs/scaling.md (minutes; label mpi-scaling, left out of make check): fails
@@ -29,6 +38,8 @@ endif()
 if(TARGET penumbra-mpi)
   add_test(NAME mpi_scaling COMMAND sh -c "bash ${PROJECT_SOURCE_DIR}/tools/measure/mpi_scaling.sh ${CMAKE_BINARY_DIR} soft_shadow reference > mpi_scaling.log 2>&1; cat mpi_scaling.log; ! grep -Eq 'DIFFERENT|failed' mpi_scaling.log && grep -q '4 ranks' mpi_scaling.log")
   set_tests_properties(mpi_scaling PROPERTIES LABELS "mpi-scaling" TIMEOUT 1800 RUN_SERIAL ON)
+else()
+  pn_missing_dependency_test(mpi_scaling "${PN_MPI_NEEDS}" LABELS "mpi-scaling")
 endif()
 
 # The command side of a distributed run with a fake two-rank pn_dist (every build, MPI or not).

@@ -10,4 +10,6 @@ if(PN_SYSTEM_PYTHON)
   add_test(NAME scenes_generated
            COMMAND ${PN_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/gen_scenes.py --check)
   set_tests_properties(scenes_generated PROPERTIES LABELS "unit" TIMEOUT 60)
+else()
+  pn_missing_dependency_test(scenes_generated "python3 (/usr/bin/python3)" LABELS "unit")
 endif()

@@ -15,4 +15,7 @@ if(TARGET penumbra-embree-baseline)
            $<TARGET_FILE:penumbra-embree-baseline> $<TARGET_FILE:penumbra-reference> $<TARGET_FILE:penumbra>
            ${PROJECT_SOURCE_DIR})
   set_tests_properties(bench_baseline_agrees PROPERTIES LABELS "cli;statistical" TIMEOUT 120)
+else()
+  pn_missing_dependency_test(bench_baseline_agrees "Embree 3 (libembree-dev: no penumbra-embree-baseline)"
+                             LABELS "cli;statistical")
 endif()

@@ -5,11 +5,15 @@
 # WebP headers declaring a canvas beyond the film limits, in each form the WebP pre-check
 # parses: each must be refused as too large, with its declared size in the message (without
 # the pre-check OpenImageIO would allocate the canvas, then fail or be refused later).
-# Exit: 0 all passed, 1 a failure; 77 (skipped) without oiiotool.
+# Exit: 0 all passed, 1 a failure; 77 (skipped) without oiiotool, a failure with CI=true
+# (tests/support/pn_skip.sh).
 set -euo pipefail
 BIN=$1
 WORK=$2
-command -v oiiotool >/dev/null || { echo "read_agreement: SKIPPED: no oiiotool" >&2; exit 77; }
+SKIP_SH=$(cd "$(dirname "$0")/../support" && pwd)/pn_skip.sh
+if ! command -v oiiotool >/dev/null || sh "$SKIP_SH" --hidden oiiotool; then
+  exec sh "$SKIP_SH" compare_read_agreement "oiiotool (openimageio-tools)"
+fi
 rm -rf "$WORK"
 mkdir -p "$WORK"
 cd "$WORK"

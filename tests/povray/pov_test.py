@@ -14,7 +14,8 @@
       The command-line contracts of penumbra export-pov, pov and pov-mask: bad input is exit 2
       with one line naming the problem, POV-Ray failures exit 1, nothing half-written is left.
 
-Exit 77 (ctest SKIP_RETURN_CODE) when POV-Ray is not installed: skipped, never a silent pass.
+Exit 77 (ctest SKIP_RETURN_CODE) when POV-Ray is not installed: skipped, never a silent pass;
+with CI=true a failure (tests/support/pn_skip.py).
 """
 import argparse
 import os
@@ -25,12 +26,14 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "tools", "povray"))
 import pov_pipeline as P  # noqa: E402
+sys.path.insert(0, os.path.join(HERE, "..", "support"))
+import pn_skip  # noqa: E402
 
-SKIP = 77
+SKIP = pn_skip.SKIP
 
 
 def have_povray():
-    return shutil.which(os.environ.get("PENUMBRA_POVRAY") or "povray") is not None
+    return shutil.which(os.environ.get("PENUMBRA_POVRAY") or "povray") is not None and not pn_skip.hidden("povray")
 
 
 def show(tag, rep):
@@ -45,8 +48,7 @@ def show(tag, rep):
 
 def cmd_case(a):
     if not have_povray():
-        print("SKIP: povray not installed")
-        return SKIP
+        return pn_skip.missing("pov_test.py %s" % sys.argv[1], "povray (Debian package povray)")
     bands = P.bands_path(a.scene, a.form)
     cfg = P.test_config(bands)
     work = os.path.join(a.work, os.path.splitext(os.path.basename(a.scene))[0] + "_" + a.form)
@@ -78,8 +80,7 @@ def cmd_case(a):
 
 def cmd_claim(a):
     if not have_povray():
-        print("SKIP: povray not installed")
-        return SKIP
+        return pn_skip.missing("pov_test.py %s" % sys.argv[1], "povray (Debian package povray)")
     bad = 0
     for scene in a.scenes:
         name = os.path.splitext(os.path.basename(scene))[0]

@@ -21,6 +21,8 @@
 
 #include <openexr.h>
 
+#include "pn_skip.h"
+
 #include "penumbra/image/exr_io.h"
 #include "penumbra/image/image.h"
 #include "penumbra/image/png_io.h"
@@ -544,11 +546,15 @@ static char *run_capture(const char *cmd) {
     return out;
 }
 
+/* Without oiiotool this case is skipped, and so is the test (pn_skip.h; a failure with CI=true). */
+#define PN_OIIOTOOL_PKG "oiiotool (openimageio-tools)"
+
 static void test_exr_oiio_interop(void **state) {
     (void)state;
 #ifndef PN_OIIOTOOL
-    skip(); /* oiiotool not found at configure time */
+    PN_REQUIRE(false, "oiiotool", PN_OIIOTOOL_PKG); /* not found at configure time */
 #else
+    PN_REQUIRE(access(PN_OIIOTOOL, X_OK) == 0, "oiiotool", PN_OIIOTOOL_PKG);
     pn_image img, back;
     pn_error err = {0};
     assert_int_equal(pn_image_alloc(&img, 37, 11, true, &err), 0);
@@ -691,5 +697,5 @@ int main(void) {
         cmocka_unit_test(test_png_has_srgb_chunk),
         cmocka_unit_test(test_png_errors),
     };
-    return cmocka_run_group_tests(tests, make_scratch, remove_scratch);
+    return pn_skip_exit("test_image_io", cmocka_run_group_tests(tests, make_scratch, remove_scratch));
 }

@@ -16,6 +16,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "pn_skip.h"
 #include "test_scene_util.h"
 
 #include "penumbra/integrators/integrator.h"
@@ -25,6 +26,9 @@
 #include "geometry/shadow_block.h"
 #include "geometry/visibility_embree.h"
 #include "penumbra/geometry/world.h"
+
+/* Embree's cases are skipped without it, and so is the test (pn_skip.h; a failure with CI=true). */
+#define PN_EMBREE_PKG "Embree 3 (libembree-dev)"
 
 static pn_scene load(const char *json) { return pn_test_scene(json); }
 
@@ -222,8 +226,8 @@ static void test_backends_agree(void **st) {
     assert_int_equal(pn_world_build_ex(&s, PN_VIS_BRUTE_FORCE, &ref, &err), 0);
     assert_int_equal(pn_world_build_ex(&s, PN_VIS_BRUTE_FORCE, &w[nw++], &err), 0);
     assert_int_equal(pn_world_build_ex(&s, PN_VIS_BVH, &w[nw++], &err), 0);
-    if (pn_embree_available()) assert_int_equal(pn_world_build_ex(&s, PN_VIS_EMBREE, &w[nw++], &err), 0);
-    else assert_int_not_equal(pn_world_build_ex(&s, PN_VIS_EMBREE, &w[2], &err), 0);
+    if (pn_skip_have(pn_embree_available(), "embree", PN_EMBREE_PKG)) assert_int_equal(pn_world_build_ex(&s, PN_VIS_EMBREE, &w[nw++], &err), 0);
+    else if (!pn_embree_available()) assert_int_not_equal(pn_world_build_ex(&s, PN_VIS_EMBREE, &w[2], &err), 0);
     const pn_prim *prims = pn_world_prims(ref);
     int32_t np = (int32_t)pn_world_prim_count(ref);
     double far = 0.0;
@@ -329,7 +333,7 @@ static void render_with(pn_scene *s, pn_visibility v, pn_image *img) {
  * heavy mesh scene, area and solid-angle sampling. */
 static void test_render_embree_matches_bvh(void **st) {
     (void)st;
-    if (!pn_embree_available()) skip();
+    PN_REQUIRE(pn_embree_available(), "embree", PN_EMBREE_PKG);
     for (int scene = 0; scene < 2; ++scene)
         for (int k = 0; k < 2; ++k) {
             pn_scene s;
@@ -406,7 +410,7 @@ static pn_scene certain_scene(void) {
  * rule) reports false blockers here. Fixed seed: deterministic. */
 static void test_embree_certain_hits(void **st) {
     (void)st;
-    if (!pn_embree_available()) skip();
+    PN_REQUIRE(pn_embree_available(), "embree", PN_EMBREE_PKG);
     pn_scene s = certain_scene();
     pn_error err = {0};
     pn_world *ref, *emb;
@@ -470,7 +474,7 @@ static void test_embree_certain_hits(void **st) {
  * have a wide safety factor. Checked on the sliver mesh and the test scene. */
 static void test_embree_packed_thresholds(void **st) {
     (void)st;
-    if (!pn_embree_available()) skip();
+    PN_REQUIRE(pn_embree_available(), "embree", PN_EMBREE_PKG);
     pn_scene scenes[2] = {certain_scene(), test_scene()};
     for (int k = 0; k < 2; ++k) {
         pn_error err = {0};
@@ -526,5 +530,5 @@ int main(void) {
         cmocka_unit_test(test_embree_packed_thresholds),
         cmocka_unit_test(test_auto_choice),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    return pn_skip_exit("test_visibility", cmocka_run_group_tests(tests, NULL, NULL));
 }
