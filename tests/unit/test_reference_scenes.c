@@ -2,8 +2,14 @@
  *
  * Expected values: Howell B-3 (by superposition of corner rectangles) at the point below the
  * soft-shadow light, the pixel mapping of scene-format.md written out by hand, exit statuses and
- * the probe CSV header of the issue. PN_REF_FULL=1 (ctest label "full") renders every canonical
- * scene at its own film size through the CLI, and the soft-shadow scene at 512x512. */
+ * the probe CSV header of the issue. Every pixel of the soft-shadow and triangle-square scenes
+ * against Lambert's polygon formula, evaluated here: both have a light and an occluder parallel
+ * to the ground, so from a ground point p the occluder hides exactly its central projection onto
+ * the light's plane (a convex polygon), and E(p) = L (Lambert(light) - Lambert(light clipped to
+ * that projection)) in closed form. PN_REF_FULL=1 (ctest label "full") renders every canonical
+ * scene at its own film size through the CLI, checks the two scenes' full-size images the same
+ * way, and renders the soft-shadow scene at 512x512; without it that case is not run (it is not
+ * reported as a skip or a pass). */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -35,6 +41,131 @@ static double corner(double a, double b, double h) {
 /* E/L of the rectangle [x0,x1] x [y0,y1] (relative to the receiver's foot) at height h. */
 static double rect_E(double x0, double x1, double y0, double y1, double h) {
     return PN_PI * (corner(x1, y1, h) - corner(x0, y1, h) - corner(x1, y0, h) + corner(x0, y0, h));
+}
+
+/* ---- Lambert's polygon formula (Lambert 1760; e.g. Arvo, SIGGRAPH 1994, eq. 1) --------------
+ * Irradiance at p (normal +z) from a uniform Lambertian polygon of radiance 1 above p's horizon,
+ * facing p: E = 1/2 |sum_k theta_k (n . g_k)|, theta_k the angle at p between the vertices k and
+ * k+1, g_k the unit normal of the plane through p and that edge. */
+typedef struct {
+    int n;
+    double x[16], y[16]; /* vertices in a plane z = const */
+} poly2;
+
+static double lambert_E(const poly2 *P, double z, double px, double py) {
+    double sum = 0;
+    for (int k = 0; k < P->n; k++) {
+        int l = (k + 1) % P->n;
+        double a[3] = {P->x[k] - px, P->y[k] - py, z}, b[3] = {P->x[l] - px, P->y[l] - py, z};
+        double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+        double cn = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+        if (cn == 0) continue;
+        double theta = atan2(cn, a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
+        sum += theta * c[2] / cn;
+    }
+    return 0.5 * fabs(sum);
+}
+
+/* The part of P inside the convex polygon C (Sutherland-Hodgman; C counter-clockwise). */
+static poly2 clip_convex(poly2 P, const poly2 *C) {
+    for (int e = 0; e < C->n && P.n > 0; e++) {
+        int f = (e + 1) % C->n;
+        double ex = C->x[f] - C->x[e], ey = C->y[f] - C->y[e];
+        poly2 out = {0};
+        for (int k = 0; k < P.n; k++) {
+            int l = (k + 1) % P.n;
+            double dk = ex * (P.y[k] - C->y[e]) - ey * (P.x[k] - C->x[e]);
+            double dl = ex * (P.y[l] - C->y[e]) - ey * (P.x[l] - C->x[e]);
+            if (dk >= 0) out.x[out.n] = P.x[k], out.y[out.n++] = P.y[k];
+            if ((dk >= 0) != (dl >= 0)) {
+                double t = dk / (dk - dl);
+                out.x[out.n] = P.x[k] + t * (P.x[l] - P.x[k]), out.y[out.n++] = P.y[k] + t * (P.y[l] - P.y[k]);
+            }
+        }
+        P = out;
+    }
+    return P;
+}
+
+static poly2 ccw(poly2 P) {
+    double a = 0;
+    for (int k = 0; k < P.n; k++) a += P.x[k] * P.y[(k + 1) % P.n] - P.x[(k + 1) % P.n] * P.y[k];
+    if (a < 0)
+        for (int k = 0; k < P.n / 2; k++) {
+            double tx = P.x[k], ty = P.y[k];
+            P.x[k] = P.x[P.n - 1 - k], P.y[k] = P.y[P.n - 1 - k];
+            P.x[P.n - 1 - k] = tx, P.y[P.n - 1 - k] = ty;
+        }
+    return P;
+}
+
+/* A light polygon at height zl over the ground z = 0 and one occluder polygon at height zo
+ * (0 < zo < zl), both parallel to the ground, as the scene file gives them (read here from the
+ * JSON numbers, not through the renderer's scene structures). */
+typedef struct {
+    const char *name;
+    poly2 light, occ;
+    double zl, zo, L, rho;
+} flat_scene;
+
+static const flat_scene flat_scenes[] = {
+    /* scenes/soft_shadow.json: light origin (-0.5,-0.5,2), edges (0,1,0), (1,0,0); occluder
+     * origin (-0.0129,-0.2363,1), edges (0.5,0,0), (0,0.5,0); L = 20, albedo 0.5 */
+    {"soft_shadow",
+     {4, {-0.5, 0.5, 0.5, -0.5}, {-0.5, -0.5, 0.5, 0.5}},
+     {4, {-0.0129, 0.4871, 0.4871, -0.0129}, {-0.2363, -0.2363, 0.2637, 0.2637}},
+     2, 1, 20, 0.5},
+    /* scenes/triangle_square.json: light (-0.55,-0.45,2), (0.05,0.65,2), (0.6,-0.35,2), L = 25;
+     * occluder origin (-0.3097586636,-0.1885427566,1), edges (0.4299014201,0.132984093,0),
+     * (-0.132984093,0.4299014201,0) */
+    {"triangle_square",
+     {3, {-0.55, 0.05, 0.6}, {-0.45, 0.65, -0.35}},
+     {4, {-0.3097586636, -0.3097586636 + 0.4299014201, -0.3097586636 + 0.4299014201 - 0.132984093,
+          -0.3097586636 - 0.132984093},
+      {-0.1885427566, -0.1885427566 + 0.132984093, -0.1885427566 + 0.132984093 + 0.4299014201,
+       -0.1885427566 + 0.4299014201}},
+     2, 1, 25, 0.5},
+};
+
+/* The pixel value rho/pi E at the ground point (px, py). */
+static double flat_pixel(const flat_scene *fs, double px, double py) {
+    poly2 light = ccw(fs->light), proj = fs->occ;
+    double s = fs->zl / fs->zo; /* the occluder's central projection from p onto z = zl */
+    for (int k = 0; k < proj.n; k++) proj.x[k] = px + s * (proj.x[k] - px), proj.y[k] = py + s * (proj.y[k] - py);
+    proj = ccw(proj);
+    poly2 hidden = clip_convex(light, &proj);
+    double E = lambert_E(&light, fs->zl, px, py) - (hidden.n >= 3 ? lambert_E(&hidden, fs->zl, px, py) : 0);
+    return fs->rho / PN_PI * fs->L * fmax(E, 0);
+}
+
+/* Every pixel of an image of the scene (orthographic top-down view of [-2,2]^2) against the
+ * closed form; returns the number of pixels that differ by more than 1e-5 relative (float
+ * output) plus 1e-6 of the peak. Also counts the pixels that are full-lit, penumbra and umbra,
+ * so that a test can require all three classes (else it would not test the occlusion). */
+static int flat_scene_mismatches(const flat_scene *fs, const pn_image *img, int *lit, int *pen, int *umb) {
+    int bad = 0, W = img->width, H = img->height;
+    double peak = 0;
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) peak = fmax(peak, flat_pixel(fs, -2 + 4 * (i + 0.5) / W, 2 - 4 * (j + 0.5) / H));
+    *lit = *pen = *umb = 0;
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) {
+            double px = -2 + 4 * (i + 0.5) / W, py = 2 - 4 * (j + 0.5) / H;
+            double want = flat_pixel(fs, px, py);
+            poly2 light = ccw(fs->light);
+            double full = fs->rho / PN_PI * fs->L * lambert_E(&light, fs->zl, px, py);
+            if (want >= full * (1 - 1e-12)) ++*lit;
+            else if (want <= 1e-12 * full) ++*umb;
+            else ++*pen;
+            for (int c = 0; c < 3; c++) {
+                double got = img->rgb[3 * ((size_t)j * W + i) + c];
+                if (!(fabs(got - want) <= 1e-5 * want + 1e-6 * peak)) {
+                    if (bad < 5) print_error("%s %dx%d pixel (%d, %d) channel %d: %.9g, closed form %.9g\n", fs->name, W, H, i, j, c, got, want);
+                    bad++;
+                }
+            }
+        }
+    return bad;
 }
 
 static void scene_path(char *buf, size_t n, const char *name) {
@@ -116,6 +247,31 @@ static void test_soft_shadow_below_light_centre(void **state) {
     sc.nshapes = 2;
     pn_ref_scene_free(&rs);
     pn_scene_free(&sc);
+}
+
+/* Every pixel of the soft-shadow and triangle-square scenes (32 x 32) equals Lambert's formula
+ * for the part of the light the occluder leaves visible; the film has full-lit, penumbra and
+ * umbra pixels (the last in triangle_square only: soft_shadow's occluder is as wide as the
+ * light's half-size projection, its umbra a single point). */
+static void test_flat_scenes_closed_form(void **state) {
+    (void)state;
+    for (size_t k = 0; k < sizeof flat_scenes / sizeof flat_scenes[0]; k++) {
+        pn_scene sc;
+        pn_ref_scene rs;
+        load(flat_scenes[k].name, &sc, &rs);
+        sc.film.width = sc.film.height = 32;
+        pn_image img;
+        pn_par_report rep;
+        pn_error err = {0};
+        assert_int_equal(pn_ref_render(&rs, 2, true, &img, &rep, &err), 0);
+        int lit, pen, umb;
+        assert_int_equal(flat_scene_mismatches(&flat_scenes[k], &img, &lit, &pen, &umb), 0);
+        print_message("%s 32x32: %d full-lit, %d penumbra, %d umbra pixels, all at the closed form\n", flat_scenes[k].name, lit, pen, umb);
+        assert_true(lit > 0 && pen > 0);
+        pn_image_free(&img);
+        pn_ref_scene_free(&rs);
+        pn_scene_free(&sc);
+    }
 }
 
 /* Output does not depend on the number of worker processes: bit-identical. */
@@ -267,10 +423,6 @@ static void test_cli_exit_statuses_and_outputs(void **state) {
  * 512 x 512 soft-shadow reference with its timing. */
 static void test_full_resolution(void **state) {
     (void)state;
-    if (!getenv("PN_REF_FULL")) {
-        print_message("PN_REF_FULL not set: skipped (ctest -L full)\n");
-        skip();
-    }
     const char *d = tmpdir();
     char cmd[4096], scene[512];
     for (size_t s = 0; s < sizeof canonical / sizeof canonical[0]; s++) {
@@ -278,6 +430,17 @@ static void test_full_resolution(void **state) {
         snprintf(cmd, sizeof cmd, "%s/bin/penumbra-reference %s -o %s/%s.exr --quiet --stats", PN_BINARY_DIR, scene, d,
                  canonical[s]);
         assert_int_equal(run(cmd), 0);
+    }
+    for (size_t k = 0; k < sizeof flat_scenes / sizeof flat_scenes[0]; k++) {
+        char path[512];
+        pn_image img;
+        pn_error err = {0};
+        snprintf(path, sizeof path, "%s/%s.exr", d, flat_scenes[k].name);
+        assert_int_equal(pn_exr_read(path, &img, &err), 0);
+        int lit, pen, umb;
+        assert_int_equal(flat_scene_mismatches(&flat_scenes[k], &img, &lit, &pen, &umb), 0);
+        assert_true(lit > 0 && pen > 0);
+        pn_image_free(&img);
     }
     scene_path(scene, sizeof scene, "soft_shadow");
     snprintf(cmd, sizeof cmd, "%s/bin/penumbra-reference %s -o %s/soft512.exr --resolution 512x512 --threads 2 --quiet --stats",
@@ -289,10 +452,16 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_canonical_scenes_render),
         cmocka_unit_test(test_soft_shadow_below_light_centre),
+        cmocka_unit_test(test_flat_scenes_closed_form),
         cmocka_unit_test(test_process_count_determinism),
         cmocka_unit_test(test_pixel_mapping),
         cmocka_unit_test(test_cli_exit_statuses_and_outputs),
-        cmocka_unit_test(test_full_resolution),
+        cmocka_unit_test(test_full_resolution), /* last: run with PN_REF_FULL only */
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    size_t n = sizeof tests / sizeof tests[0];
+    if (!getenv("PN_REF_FULL")) {
+        print_message("test_full_resolution: not run here (it is the test test_reference_scenes_full, PN_REF_FULL=1)\n");
+        n--;
+    }
+    return _cmocka_run_group_tests("test_reference_scenes", tests, n, NULL, NULL);
 }

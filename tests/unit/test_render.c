@@ -1,9 +1,13 @@
 /* test_render.c - the estimators and the render loop against closed forms.
  *
  * Every statistical check is |estimate - exact| <= 4.5 standard errors (the renderer's own
- * stderr / variance layer), two-sided false-alarm rate 6.8e-6 per check; with the ~40 checks here
- * about 3e-4 per run. Seeds are fixed, so a run is reproducible; the rate says how unlucky a
- * seed would have to be for a correct renderer to fail. Mutation checks (a planted wrong warp)
+ * stderr / variance layer), two-sided false-alarm rate 2 Q(4.5) = 6.8e-6 per check. A run makes
+ * N_Z_CHECKS = 43 of them (39 expect_close against closed forms, 4 pairwise z-scores in
+ * test_light_selection; main() counts them and fails when the count differs), so the family-wise
+ * false-alarm rate of a correct renderer is 1 - (1 - 6.8e-6)^43 = 2.9e-4 per run (treating the
+ * checks as independent; Bonferroni bounds it by 43 x 6.8e-6 = 2.9e-4 whatever their
+ * dependence). Seeds are fixed, so a run is reproducible; the rate says how unlucky a seed would
+ * have to be for a correct renderer to fail. Mutation checks (a planted wrong warp)
  * demand |z| > 8, which a correct renderer reaches with probability ~1e-15. */
 #include <math.h>
 #include <setjmp.h>
@@ -21,6 +25,8 @@
 #include "penumbra/util/simd.h"
 
 #define Z_OK 4.5
+#define N_Z_CHECKS 43 /* the 4.5-sigma checks of one run: the header's family-wise rate counts these */
+static int n_z_checks;
 
 static const char *head =
     "{\"format\":\"penumbra-scene/1\",\"camera\":{\"type\":\"orthographic\",\"eye\":[0,0,10],"
@@ -67,6 +73,7 @@ static est probe(pn_scene *s, pn_light_sampling ls, pn_pattern pat, pn_disk_warp
  * zero variance at symmetric points (isotropic solid-angle sampling below a parallel light). */
 static void expect_close(const char *what, est e, double exact) {
     double z = (e.E - exact) / e.se;
+    n_z_checks++;
     if (!(fabs(e.E - exact) <= Z_OK * e.se + 1e-12 * fabs(exact))) {
         print_error("%s: estimate %.9g +- %.3g, exact %.9g, z = %.2f\n", what, e.E, e.se, exact, z);
         fail();
@@ -295,6 +302,7 @@ static void test_light_selection(void **st) {
     est mi = probe(&s, PN_LS_MIS, PN_PATTERN_INDEPENDENT, PN_DISK_POLAR, x, n, 16, 16384, 29);
     double z3 = (sa.E - all.E) / sqrt(sa.se * sa.se + all.se * all.se);
     double z4 = (mi.E - all.E) / sqrt(mi.se * mi.se + all.se * all.se);
+    n_z_checks += 4; /* z1 .. z4 */
     if (!(fabs(z3) <= Z_OK && fabs(z4) <= Z_OK)) {
         print_error("two lights: solid-angle %.6g+-%.2g mis %.6g+-%.2g vs area %.6g+-%.2g\n", sa.E, sa.se, mi.E, mi.se, all.E, all.se);
         fail();
@@ -445,5 +453,10 @@ int main(void) {
         cmocka_unit_test(test_light_selection),             cmocka_unit_test(test_solid_angle_fallback),             cmocka_unit_test(test_render_pixel_below_light),
         cmocka_unit_test(test_deterministic_across_threads), cmocka_unit_test(test_stream_floats), cmocka_unit_test(test_canonical_scenes_render),
     };
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = cmocka_run_group_tests(tests, NULL, NULL);
+    if (!failed && n_z_checks != N_Z_CHECKS) {
+        printf("test_render: %d 4.5-sigma checks ran, the header's false-alarm rate counts %d: update both\n", n_z_checks, N_Z_CHECKS);
+        return 1;
+    }
+    return failed;
 }
