@@ -157,6 +157,8 @@ def cmd_cli(a):
     expect([mask, scene, "-o", exr, "--dilate", "-1"], 2, "--dilate: must be in [0, 64], got -1", c)
     bad = c.count(False)
     print("%d of %d checks failed%s" % (bad, len(c), "" if bad else " (all ok)"))
+    if not bad and not have_povray():  # the POV-Ray failure check did not run
+        return pn_skip.missing("pov_test.py cli", "povray (Debian package povray)")
     return 1 if bad else 0
 
 
