@@ -141,7 +141,7 @@ static double flat_pixel(const flat_scene *fs, double px, double py) {
 /* Every pixel of an image of the scene (orthographic top-down view of [-2,2]^2) against the
  * closed form; returns the number of pixels that differ by more than 1e-5 relative (float
  * output) plus 1e-6 of the peak. Also counts the pixels that are full-lit, penumbra and umbra,
- * so that a test can require all three classes (else it would not test the occlusion). */
+ * so that a test can require penumbra pixels (else it would not test the occlusion). */
 static int flat_scene_mismatches(const flat_scene *fs, const pn_image *img, int *lit, int *pen, int *umb) {
     int bad = 0, W = img->width, H = img->height;
     double peak = 0;
@@ -250,9 +250,10 @@ static void test_soft_shadow_below_light_centre(void **state) {
 }
 
 /* Every pixel of the soft-shadow and triangle-square scenes (32 x 32) equals Lambert's formula
- * for the part of the light the occluder leaves visible; the film has full-lit, penumbra and
- * umbra pixels (the last in triangle_square only: soft_shadow's occluder is as wide as the
- * light's half-size projection, its umbra a single point). */
+ * for the part of the light the occluder leaves visible; both films have full-lit and penumbra
+ * pixels (no umbra: soft_shadow's occluder is exactly as wide as the light's half-size
+ * projection, so its umbra is a single point; triangle_square's, 0.9 wide projected, cannot
+ * cover the light triangle). */
 static void test_flat_scenes_closed_form(void **state) {
     (void)state;
     for (size_t k = 0; k < sizeof flat_scenes / sizeof flat_scenes[0]; k++) {
