@@ -13,4 +13,9 @@ if(PN_TEST_HOOKS)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/dev/killtable.py --build ${CMAKE_BINARY_DIR}
                    --require-kill 0.005)
   set_tests_properties(killtable_quick PROPERTIES LABELS "killtable" TIMEOUT 28800)
+else()
+  pn_missing_dependency_test(defects_switch "the test-hooks build (configure with -DPN_TEST_HOOKS=ON)"
+                             LABELS "defects;validate")
+  pn_missing_dependency_test(killtable_quick "the test-hooks build (configure with -DPN_TEST_HOOKS=ON)"
+                             LABELS "killtable")
 endif()
