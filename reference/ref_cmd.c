@@ -181,6 +181,16 @@ static void reference_memory(const pn_scene *sc, size_t nprobes, bool probes, in
     pn_mem_add(m, "workers", (uint64_t)procs * MEM_PER_WORKER);
 }
 
+/* A per-pixel map (R = G = B) beside the reference image: the scene hash, its kind and one
+ * attribute saying what the values are; the image is freed, written or not. */
+static int write_map(pn_atomic *out, const pn_scene *sc, pn_image *map, const char *kind, const char *key,
+                     const char *value, pn_error *err) {
+    pn_exr_attr attrs[] = {{"penumbra:scene_hash", sc->hash}, {"penumbra:kind", kind}, {key, value}};
+    int rc = pn_exr_write_to(out, map, attrs, sizeof attrs / sizeof attrs[0], PN_EXR_ZIPS, err);
+    pn_image_free(map);
+    return rc;
+}
+
 int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
     ref_args a;
     if (parse_args(argc, argv, &a, err)) return -1;
@@ -294,20 +304,15 @@ int pn_ref_cmd_dist(int argc, char **argv, pn_dist *d, pn_error *err) {
         if (a.classes) {
             if (pn_image_alloc(&cls_img, sc.film.width, sc.film.height, false, err)) goto done;
             for (size_t i = 0; i < 3 * npx; i++) cls_img.rgb[i] = (float)classes[i / 3];
-            pn_exr_attr cattrs[] = {{"penumbra:scene_hash", sc.hash},
-                                    {"penumbra:kind", "pixel-classes"},
-                                    {"penumbra:classes", "0 background, 1 lit, 2 penumbra, 3 umbra, 4 unlit, 5 emitter"}};
-            if (pn_exr_write_to(&out_cls, &cls_img, cattrs, sizeof cattrs / sizeof cattrs[0], PN_EXR_ZIPS, err))
+            if (write_map(&out_cls, &sc, &cls_img, "pixel-classes", "penumbra:classes",
+                          "0 background, 1 lit, 2 penumbra, 3 umbra, 4 unlit, 5 emitter", err))
                 goto done;
-            pn_image_free(&cls_img);
         }
         if (a.visible) {
             if (pn_image_alloc(&cls_img, sc.film.width, sc.film.height, false, err)) goto done;
             for (size_t i = 0; i < 3 * npx; i++) cls_img.rgb[i] = visible[i / 3];
-            pn_exr_attr vattrs[] = {{"penumbra:scene_hash", sc.hash},
-                                    {"penumbra:kind", "visible-fraction"},
-                                    {"penumbra:visible-fraction", "E / E0: irradiance over unoccluded irradiance"}};
-            if (pn_exr_write_to(&out_vis, &cls_img, vattrs, sizeof vattrs / sizeof vattrs[0], PN_EXR_ZIPS, err))
+            if (write_map(&out_vis, &sc, &cls_img, "visible-fraction", "penumbra:visible-fraction",
+                          "E / E0: irradiance over unoccluded irradiance", err))
                 goto done;
         }
         pn_exr_attr attrs[] = {{"penumbra:scene_hash", sc.hash},

@@ -205,7 +205,7 @@ static void accumulate(const pn_cmp_images *im, const pn_stat_opts *o, block_acc
                 if (!k && tv > im->test_var[idx]) res->floored++, b->nfloor[bc]++;
                 b->d[bc] += d;
                 b->r[bc] += im->ref[idx];
-                b->vpix[bc] += pixel_var(im, o, idx);
+                b->vpix[bc] += k ? pixel_var(im, o, idx) : vr + tv; /* tv: the floored test variance */
                 b->vref[bc] += vr;
                 b->vt2[bc] += tv * tv;
                 res->chan[ch].sum_d += d;

@@ -652,42 +652,52 @@ std::vector<unsigned char> read_mask(const std::string &path, int width, int hei
     return mask;
 }
 
-std::vector<unsigned char> read_classes(const std::string &path, int width, int height)
+namespace {
+
+// Channel 0 of a per-pixel map written by penumbra reference (--classes, --visible-fraction),
+// which must have the images' size; `what` names the map in the message.
+std::vector<float> read_map(const std::string &path, int width, int height, const char *what)
 {
     Raw raw = read_raw(path);
     if (raw.width != width || raw.height != height)
-        fail(path + ": class map is " + std::to_string(raw.width) + "x" +
+        fail(path + ": " + what + " is " + std::to_string(raw.width) + "x" +
              std::to_string(raw.height) + ", the images are " + std::to_string(width) + "x" +
              std::to_string(height));
-    std::vector<unsigned char> cls((size_t)width * height, 0);
-    for (size_t i = 0; i < cls.size(); i++) {
-        float v = raw.at(0, i);
-        if (!(v >= 0.0f && v < (float)PN_CMP_NCLASS) || v != (float)(int)v)
-            fail(path + ": pixel (" + std::to_string(i % (size_t)width) + ", " +
-                 std::to_string(i / (size_t)width) + ") has class " + std::to_string(v) +
+    std::vector<float> v((size_t)width * height);
+    for (size_t i = 0; i < v.size(); i++) v[i] = raw.at(0, i);
+    return v;
+}
+
+// "path: pixel (x, y) has " for the message about map value i.
+std::string map_pixel(const std::string &path, size_t i, int width)
+{
+    return path + ": pixel (" + std::to_string(i % (size_t)width) + ", " +
+           std::to_string(i / (size_t)width) + ") has ";
+}
+
+}  // namespace
+
+std::vector<unsigned char> read_classes(const std::string &path, int width, int height)
+{
+    std::vector<float> v = read_map(path, width, height, "class map");
+    std::vector<unsigned char> cls(v.size(), 0);
+    for (size_t i = 0; i < v.size(); i++) {
+        if (!(v[i] >= 0.0f && v[i] < (float)PN_CMP_NCLASS) || v[i] != (float)(int)v[i])
+            fail(map_pixel(path, i, width) + "class " + std::to_string(v[i]) +
                  " (expected an integer code 0.." + std::to_string(PN_CMP_NCLASS - 1) +
                  " from penumbra reference --classes)");
-        cls[i] = (unsigned char)v;
+        cls[i] = (unsigned char)v[i];
     }
     return cls;
 }
 
 std::vector<float> read_visible(const std::string &path, int width, int height)
 {
-    Raw raw = read_raw(path);
-    if (raw.width != width || raw.height != height)
-        fail(path + ": visible-fraction map is " + std::to_string(raw.width) + "x" +
-             std::to_string(raw.height) + ", the images are " + std::to_string(width) + "x" +
-             std::to_string(height));
-    std::vector<float> q((size_t)width * height, 0.0f);
-    for (size_t i = 0; i < q.size(); i++) {
-        float v = raw.at(0, i);
-        if (!(v >= 0.0f && v <= 1.0f))
-            fail(path + ": pixel (" + std::to_string(i % (size_t)width) + ", " +
-                 std::to_string(i / (size_t)width) + ") has visible fraction " + std::to_string(v) +
+    std::vector<float> q = read_map(path, width, height, "visible-fraction map");
+    for (size_t i = 0; i < q.size(); i++)
+        if (!(q[i] >= 0.0f && q[i] <= 1.0f))
+            fail(map_pixel(path, i, width) + "visible fraction " + std::to_string(q[i]) +
                  " (expected a value in [0, 1] from penumbra reference --visible-fraction)");
-        q[i] = v;
-    }
     return q;
 }
 
